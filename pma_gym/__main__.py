@@ -1,0 +1,5 @@
+import sys
+
+from pma_gym.cli import main
+
+sys.exit(main())

@@ -1,0 +1,261 @@
+"""The shared single-plant Gymnasium env; ``length.py`` and ``joint.py`` fix the load."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from pma_gym.model.load import angle_to_length_derivatives, joint_angle, joint_angle_rate
+from pma_gym.model.plant import Plant
+from pma_gym.params import PMAParams
+from pma_gym.scenarios import DEFAULT_SCENARIO, Scenario, ScenarioSampler, get_scenario
+
+# Observation scaling: (centre, half-range) of each entry, per plant. Chosen so that the working
+# range and the thesis references land in about [-1, 1]; the Box is [-OBS_BOUND, OBS_BOUND].
+P_CENTRE, P_SPAN = 3.0e5, 2.0e5  # Pa
+OUTPUT_SCALE = {
+    #         y centre, y span, y', y'', y''', error
+    "length": (0.065, 0.015, 0.02, 0.1, 1.0, 0.005),
+    "joint": (0.75, 0.75, 1.0, 5.0, 25.0, 0.2),
+}
+OBS_BOUND = 10.0
+OBS_NAMES = (
+    "pressure", "output", "output_rate", "error", "ref", "ref_d1", "ref_d2", "ref_d3", "last_action",
+)
+
+
+def _positive(name: str, value: Any, integer: bool = False) -> None:
+    ok = isinstance(value, (int, np.integer)) if integer else isinstance(value, (int, float, np.number))
+    if not ok or isinstance(value, bool) or not np.isfinite(value) or value <= 0:
+        kind = "a positive integer" if integer else "a positive finite number"
+        raise ValueError(f"{name} = {value!r} is not allowed; it must be {kind}")
+
+
+class PMAEnv(gym.Env):
+    """Common machinery: scenario handling, integration, observation, reward, termination.
+
+    See ``PMALengthEnv`` and ``PMAJointEnv`` for the documented interface.
+    """
+
+    metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 30}
+    plant_kind: str = "length"
+
+    def __init__(
+        self,
+        scenario: str | Scenario | ScenarioSampler | None = None,
+        friction: str | None = None,
+        valve: str = "thesis",
+        dt: float = 1e-3,
+        substeps: int = 1,
+        u_max: float = 5.0,
+        params: PMAParams | dict | None = None,
+        error_weight: float = 1.0,
+        effort_weight: float = 1e-3,
+        rate_weight: float = 1e-2,
+        termination_penalty: float = 1.0,
+        integrator: str = "rk4",
+        render_mode: str | None = None,
+    ) -> None:
+        _positive("dt", dt)
+        _positive("substeps", substeps, integer=True)
+        _positive("u_max", u_max)
+        for name, w in (("error_weight", error_weight), ("effort_weight", effort_weight),
+                        ("rate_weight", rate_weight), ("termination_penalty", termination_penalty)):
+            if not (isinstance(w, (int, float)) and np.isfinite(w) and w >= 0):
+                raise ValueError(f"{name} = {w!r} is not allowed; it must be a finite number >= 0")
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(
+                f"render_mode = {render_mode!r}; valid are {self.metadata['render_modes']} or None"
+            )
+        if friction is not None and friction not in ("karnopp", "viscous"):
+            raise ValueError(f"unknown friction {friction!r}; valid names are ['karnopp', 'viscous']")
+        if isinstance(params, dict):
+            params = PMAParams().with_changes(**params)
+        elif params is not None and not isinstance(params, PMAParams):
+            raise ValueError(f"params must be a PMAParams or a dict of overrides, got {params!r}")
+        self.base_params = params or PMAParams()
+        self.friction_arg, self.valve, self.integrator = friction, valve, integrator
+        self.dt, self.substeps, self.u_max = float(dt), int(substeps), float(u_max)
+        self.weights = (float(error_weight), float(effort_weight), float(rate_weight))
+        self.termination_penalty = float(termination_penalty)
+        self.render_mode = render_mode
+        self._scenario_arg = get_scenario(scenario or DEFAULT_SCENARIO[self.plant_kind], self.plant_kind)
+        self._plants: dict[str, Plant] = {}
+        load = "vertical" if self.plant_kind == "length" else "joint"
+        for fr in ("karnopp", "viscous"):
+            self._plants[fr] = Plant(load=load, valve=valve, friction=fr, integrator=integrator)
+        self._scale = OUTPUT_SCALE[self.plant_kind]
+        self.action_space = spaces.Box(-self.u_max, self.u_max, (1,), dtype=np.float32)
+        self.observation_space = spaces.Box(-OBS_BOUND, OBS_BOUND, (len(OBS_NAMES),), dtype=np.float32)
+        self._renderer = None
+        self.scenario: Scenario | None = None
+
+    # ------------------------------------------------------------------ scenario
+    def _start(self, scenario: Scenario, state: Any | None) -> None:
+        self.scenario = scenario
+        self.friction = self.friction_arg or scenario.friction or "karnopp"
+        self.plant = self._plants[self.friction]
+        self.params = scenario.initial_params(self.base_params)
+        self._params_info = self.params.as_dict()
+        self._next_change = 0
+        self._k = 0
+        self._n_steps = int(round(scenario.duration / self.dt))
+        if state is None:
+            z = scenario.z_init
+            p = float(self.plant.equilibrium_pressure(z, self.params))
+            state = (p, z, 0.0)
+        p, z, zdot = (float(v) for v in state)
+        if not all(np.isfinite((p, z, zdot))):
+            raise ValueError(f"options['state'] = {state!r} must be three finite numbers (p, z, zdot)")
+        if self._out_of_range(z) is not None:
+            raise ValueError(f"options['state'] length z = {z!r} m lies outside the working range")
+        self.state = (p, z, zdot)
+        self._u = 0.0
+
+    def _apply_schedule(self, t: float) -> None:
+        sched = self.scenario.schedule
+        changed = False
+        while self._next_change < len(sched) and sched[self._next_change].t <= t + 1e-9:
+            self.params = self.params.with_changes(**sched[self._next_change].changes)
+            self._next_change += 1
+            changed = True
+        if changed:
+            self._params_info = self.params.as_dict()
+
+    # ------------------------------------------------------------------ gym API
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        options = dict(options or {})
+        unknown = sorted(set(options) - {"scenario", "state"})
+        if unknown:
+            raise ValueError(f"unknown reset option(s) {unknown}; valid are ['scenario', 'state']")
+        source = self._scenario_arg
+        if "scenario" in options:
+            source = get_scenario(options["scenario"], self.plant_kind)
+        scenario = source.sample(self.np_random) if isinstance(source, ScenarioSampler) else source
+        self._start(scenario, options.get("state"))
+        self._apply_schedule(0.0)
+        obs, info = self._observe(stuck=bool(self.plant.stuck(*self.state, self.params)))
+        if self.render_mode == "human":
+            self.render()
+        return obs, info
+
+    def step(self, action: Any):
+        a = np.asarray(action, dtype=float).reshape(-1)
+        if a.size != 1 or not np.isfinite(a[0]):
+            raise ValueError(
+                f"action {action!r} is not allowed; it must be one finite voltage in "
+                f"[-{self.u_max:g}, {self.u_max:g}] V (out-of-range values are clipped)"
+            )
+        if self.scenario is None:
+            raise RuntimeError("call reset() before step()")
+        u = min(max(float(a[0]), -self.u_max), self.u_max)
+        u_prev, self._u = self._u, u
+        self._apply_schedule(self._k * self.dt)
+        p, z, zdot = self.plant.step(*self.state, u, self.params, self.dt, self.substeps)
+        self.state = (float(p), float(z), float(zdot))
+        self._k += 1
+        reason = self._termination_reason()
+        stuck = reason is None and bool(self.plant.stuck(*self.state, self.params))
+        if stuck:  # the stick phase holds the load: report the velocity as the model holds it
+            self.state = (self.state[0], self.state[1], 0.0)
+        obs, info = self._observe(stuck, reason)
+        w_e, w_u, w_du = self.weights
+        err = info["error"] / self._scale[5]
+        reward = -(w_e * err**2 + w_u * (u / self.u_max) ** 2 + w_du * ((u - u_prev) / self.u_max) ** 2)
+        terminated = reason is not None
+        if terminated:
+            reward -= self.termination_penalty * (self._n_steps - self._k + 1)
+        truncated = not terminated and self._k >= self._n_steps
+        if self.render_mode == "human":
+            self.render()
+        return obs, float(reward), terminated, truncated, info
+
+    # ------------------------------------------------------------------ internals
+    def _out_of_range(self, z: float) -> str | None:
+        par = self.params
+        if not np.isfinite(z):
+            return "non_finite_state"
+        if z <= par.z_min:
+            return "length_below_min"
+        if self.plant_kind == "joint" and z >= par.z0:
+            return "joint_straight"
+        if z >= par.z_upper:
+            return "length_above_max"
+        return None
+
+    def _termination_reason(self) -> str | None:
+        if not all(np.isfinite(self.state)):
+            return "non_finite_state"
+        return self._out_of_range(self.state[1])
+
+    def output(self, z: float, zdot: float) -> tuple[float, float]:
+        """Plant output and its rate: (z, zdot) for the length plant, (alpha, alpha_dot) for the joint."""
+        return z, zdot
+
+    def reference(self, t: float) -> tuple[tuple, tuple]:
+        """Reference at t in output units and in length units (both with three derivatives)."""
+        r = tuple(float(v) for v in self.scenario.reference(t))
+        return r, r
+
+    def _observe(self, stuck: bool, reason: str | None = None):
+        t = self._k * self.dt
+        p, z, zdot = self.state
+        finite = reason != "non_finite_state"
+        ref_out, ref_len = self.reference(t)
+        y, ydot = self.output(z, zdot) if reason is None else (z, zdot)
+        if reason is not None and self.plant_kind == "joint":
+            y, ydot = (float(np.nan_to_num(v)) for v in self.output(min(z, self.params.z0), zdot))
+        c, span, s1, s2, s3, se = self._scale
+        error = y - ref_out[0]
+        raw = np.array(
+            [(p - P_CENTRE) / P_SPAN, (y - c) / span, ydot / s1, error / se,
+             (ref_out[0] - c) / span, ref_out[1] / s1, ref_out[2] / s2, ref_out[3] / s3,
+             self._u / self.u_max]
+        )
+        obs = np.clip(np.nan_to_num(raw, nan=0.0, posinf=OBS_BOUND, neginf=-OBS_BOUND),
+                      -OBS_BOUND, OBS_BOUND).astype(np.float32)
+        zddot = float(self.plant.acceleration(p, z, zdot, self.params)) if finite else 0.0
+        info = {
+            "t": t, "p": p, "z": z, "zdot": zdot, "zddot": zddot if not stuck else 0.0,
+            "y": y, "error": float(error) if np.isfinite(error) else 0.0,
+            "ref": ref_len, "ref_output": ref_out, "params": dict(self._params_info),
+            "stick": stuck, "u": self._u, "friction": self.friction, "scenario": self.scenario.name,
+        }
+        if self.plant_kind == "joint":
+            info["alpha"] = y
+        if reason is not None:
+            info["termination_reason"] = reason
+        return obs, info
+
+    # ------------------------------------------------------------------ rendering
+    def render(self):
+        if self.render_mode is None:
+            gym.logger.warn("render() called without a render_mode; pass render_mode to gym.make")
+            return None
+        from pma_gym.render import Renderer
+
+        if self._renderer is None:
+            self._renderer = Renderer(self.plant_kind, self.render_mode)
+        return self._renderer.draw(self)
+
+    def close(self) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+
+
+class JointMixin:
+    """Output maps for the joint: alpha from z (4.42), angle references to length (SPEC 1.3)."""
+
+    plant_kind = "joint"
+
+    def output(self, z: float, zdot: float) -> tuple[float, float]:
+        return float(joint_angle(z, self.params)), float(joint_angle_rate(z, zdot, self.params))
+
+    def reference(self, t: float) -> tuple[tuple, tuple]:
+        r = tuple(float(v) for v in self.scenario.reference(t))
+        return r, tuple(float(v) for v in angle_to_length_derivatives(*r, self.params))

@@ -1,0 +1,117 @@
+"""The composed plant: state derivative and integrator step (thesis 4.27-4.33, SPEC 1.2-1.5).
+
+State ``(p, z, zdot)``: absolute muscle pressure [Pa], muscle length [m], its rate [m/s]; each
+an array of any (common) batch shape. The load, valve and friction law are chosen by name or
+passed as functions with the signatures of the registries in ``load``, ``valve``, ``friction``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from pma_gym.model.friction import FRICTIONS
+from pma_gym.model.integrators import INTEGRATORS, resolve
+from pma_gym.model.load import LOADS
+from pma_gym.model.muscle import elastic_force, muscle_force, muscle_volume_slope, pressure_rate
+from pma_gym.model.valve import VALVES
+from pma_gym.params import PMAParams
+
+
+def net_force(p: Any, z: Any, load_force: Any, params: PMAParams) -> Any:
+    """F_net = F_load - Fm - Fe (thesis eq. 4.9 without friction), N; + elongates."""
+    return load_force - muscle_force(p, z, params) - elastic_force(z, params)
+
+
+def state_derivative(
+    p: Any, z: Any, zdot: Any, mdot: Any, load_force: Any, stuck: Any, params: PMAParams
+) -> tuple[Any, Any, Any]:
+    """(pdot, zdot, zddot) of the plant (thesis 4.6, 4.27; stick phase 4.30-4.33).
+
+    In slip zddot = (F_net - C*zdot)/ms; in stick the length is held (zdot = zddot = 0) and only
+    the pressure evolves.
+    """
+    moving = ~np.asarray(stuck)
+    v = np.where(moving, zdot, 0.0)
+    zddot = np.where(moving, (net_force(p, z, load_force, params) - params.C * v) / params.ms, 0.0)
+    return pressure_rate(p, z, v, mdot, params), v, zddot
+
+
+def equilibrium_pressure(z: Any, load_force: Any, params: PMAParams) -> Any:
+    """Pressure that holds length z at rest, p = (F_load - K*z)/(dV/dz) + p0 (thesis eq. 4.48), Pa."""
+    return (load_force - elastic_force(z, params)) / muscle_volume_slope(z, params) + params.p0
+
+
+@dataclass(frozen=True)
+class Plant:
+    """Valve + muscle + load + friction, integrated with a fixed step.
+
+    Args:
+        load: ``"vertical"`` or ``"joint"``, or a function ``(z, params) -> F_load``.
+        valve: ``"thesis"`` or ``"physical"``, or a function ``(u, p, params) -> mdot``.
+        friction: ``"karnopp"`` or ``"viscous"``, or a stick test ``(zdot, F_net, params) -> bool``.
+        integrator: ``"rk4"`` (default) or ``"euler"``.
+
+    The Karnopp mode is decided at the start of every integration (sub-)step from the state
+    there and held through the step; in stick the velocity is set to zero (SPEC 1.4).
+    """
+
+    load: Any = "vertical"
+    valve: Any = "thesis"
+    friction: Any = "karnopp"
+    integrator: Any = "rk4"
+    _fns: dict = field(default_factory=dict, init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        self._fns.update(
+            load=resolve("load", self.load, LOADS),
+            valve=resolve("valve", self.valve, VALVES),
+            friction=resolve("friction", self.friction, FRICTIONS),
+            integrator=resolve("integrator", self.integrator, INTEGRATORS),
+        )
+
+    @property
+    def load_force(self) -> Callable[[Any, PMAParams], Any]:
+        return self._fns["load"]
+
+    @property
+    def mass_flow(self) -> Callable[[Any, Any, PMAParams], Any]:
+        return self._fns["valve"]
+
+    def net_force(self, p: Any, z: Any, params: PMAParams) -> Any:
+        """F_net = F_load - Fm - Fe at the state, N."""
+        return net_force(p, z, self.load_force(z, params), params)
+
+    def stuck(self, p: Any, z: Any, zdot: Any, params: PMAParams) -> Any:
+        """Whether the friction law holds the load at this state."""
+        return self._fns["friction"](zdot, self.net_force(p, z, params), params)
+
+    def acceleration(self, p: Any, z: Any, zdot: Any, params: PMAParams) -> Any:
+        """The plant's own zddot at the state: zero in stick (what the thesis controller measures)."""
+        stuck = self.stuck(p, z, zdot, params)
+        f = np.where(stuck, 0.0, self.net_force(p, z, params) - params.C * zdot)
+        return f / params.ms
+
+    def equilibrium_pressure(self, z: Any, params: PMAParams) -> Any:
+        """Static equilibrium pressure at length z (thesis eq. 4.48), Pa."""
+        return equilibrium_pressure(z, self.load_force(z, params), params)
+
+    def derivative(self, p: Any, z: Any, zdot: Any, u: Any, params: PMAParams, stuck: Any = False):
+        """(pdot, zdot, zddot) for voltage u, with the friction mode ``stuck`` given."""
+        mdot = self.mass_flow(u, p, params)
+        return state_derivative(p, z, zdot, mdot, self.load_force(z, params), stuck, params)
+
+    def step(
+        self, p: Any, z: Any, zdot: Any, u: Any, params: PMAParams, dt: float, substeps: int = 1
+    ) -> tuple[Any, Any, Any]:
+        """Advance the state by ``dt`` with voltage ``u`` held (zero-order hold), in ``substeps``."""
+        h = dt / substeps
+        step = self._fns["integrator"]
+        for _ in range(substeps):
+            stuck = self.stuck(p, z, zdot, params)
+            zdot = np.where(stuck, 0.0, zdot)
+            p, z, zdot = step(lambda y, s=stuck: self.derivative(*y, u, params, s), (p, z, zdot), h)
+        return p, z, zdot

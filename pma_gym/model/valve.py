@@ -1,0 +1,56 @@
+"""Valve mass flow into the muscle: the thesis valve (SPEC 1.2) and the physical one (SPEC 4)."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+from pma_gym.params import PMAParams
+
+
+def thesis_flow_function(p: Any, params: PMAParams) -> Any:
+    """Flow function B(p) = a2*p^a4 - a3*p^a5 of the thesis valve (eq. 4.1-4.3, B.2), 1/(Pa^2...)."""
+    return params.a2 * p**params.a4 - params.a3 * p**params.a5
+
+
+def thesis_mass_flow(u: Any, p: Any, params: PMAParams) -> Any:
+    """Mass flow of the thesis valve, mdot = a1*U*sign(B)*sqrt(|B|) (eq. 4.1-4.3, B.2), kg/s.
+
+    One formula charges and exhausts, so the pressure may fall below p0 (SPEC 1.6).
+    """
+    b = thesis_flow_function(p, params)
+    return params.a1 * u * np.sign(b) * np.sqrt(np.abs(b))
+
+
+def _orifice_flow_density(r: Any, params: PMAParams) -> Any:
+    """sqrt term of the Saint-Venant orifice equation per unit area and upstream pressure (SPEC 4).
+
+    Subsonic for r > b, choked (constant) for r <= b, b = (2/(eta+1))^(eta/(eta-1)).
+    """
+    eta, rt = params.eta, params.R * params.T
+    b = (2 / (eta + 1)) ** (eta / (eta - 1))
+    rc = np.clip(r, b, 1.0)  # the subsonic branch evaluated at the choking ratio is the choked value
+    return np.sqrt(2 * eta / (rt * (eta - 1)) * (rc ** (2 / eta) - rc ** ((eta + 1) / eta)))
+
+
+def physical_mass_flow(u: Any, p: Any, params: PMAParams) -> Any:
+    """Mass flow of the physical 5/3 valve (SPEC section 4, ISO 6358 / Saint-Venant form), kg/s.
+
+    U > 0 connects supply (ps, T) to the muscle, U < 0 the muscle to ambient p0; orifice area
+    c*|U|; subsonic and choked flow. Where the muscle is above the supply (or below ambient) the
+    gas flows the other way through the same orifice, so the pressure stays in [p0, ps].
+    """
+    area = params.c * np.abs(u)
+    p_side = np.where(u >= 0, params.ps, params.p0)  # the port the muscle is connected to
+    p_up = np.maximum(p_side, p)
+    p_down = np.minimum(p_side, p)
+    direction = np.where(p_side >= p, 1.0, -1.0)  # + into the muscle
+    return direction * area * p_up * _orifice_flow_density(p_down / p_up, params)
+
+
+VALVES: dict[str, Callable[[Any, Any, PMAParams], Any]] = {
+    "thesis": thesis_mass_flow,
+    "physical": physical_mass_flow,
+}

@@ -1,0 +1,174 @@
+"""Reference trajectories y_d(t) with three derivatives (the flatness controller needs y_d''').
+
+A reference is in the plant's output units: metres for the length plant, radians for the joint
+(the env maps an angle reference to length with the chain rule of SPEC 1.3). ``ref(t)`` returns
+``(y, y1, y2, y3)``; ``t`` and the reference's own parameters broadcast, so one object can drive
+a batch of plants.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+Derivatives = tuple[Any, Any, Any, Any]
+
+
+class Reference:
+    """Base class: ``__call__(t) -> (y, y', y'', y''')``."""
+
+    def __call__(self, t: Any) -> Derivatives:  # pragma: no cover - interface
+        raise NotImplementedError
+
+    def bounds(self) -> tuple[float, float]:
+        """(min, max) of y over all time, to check the reference lies in the working range."""
+        raise NotImplementedError
+
+
+@dataclass(frozen=True)
+class Constant(Reference):
+    """A set point held for all time."""
+
+    value: Any
+
+    def __call__(self, t: Any) -> Derivatives:
+        y = self.value + 0.0 * np.asarray(t)
+        zero = np.zeros_like(y)
+        return y, zero, zero, zero
+
+    def bounds(self) -> tuple[float, float]:
+        return float(np.min(self.value)), float(np.max(self.value))
+
+
+@dataclass(frozen=True)
+class Sinusoid(Reference):
+    """y = offset + amplitude*sin(omega*t + phase)."""
+
+    offset: Any
+    amplitude: Any
+    omega: Any = math.pi
+    phase: Any = 0.0
+
+    def __call__(self, t: Any) -> Derivatives:
+        a, w, arg = self.amplitude, self.omega, self.omega * np.asarray(t) + self.phase
+        s, c = np.sin(arg), np.cos(arg)
+        return self.offset + a * s, a * w * c, -a * w**2 * s, -a * w**3 * c
+
+    def bounds(self) -> tuple[float, float]:
+        a = np.abs(self.amplitude)
+        return float(np.min(self.offset - a)), float(np.max(self.offset + a))
+
+
+def _smoothstep7(x: Any) -> Derivatives:
+    """Septic smoothstep on [0, 1] and its derivatives in x: C3-continuous at both ends."""
+    x = np.clip(x, 0.0, 1.0)
+    s = x**4 * (35 - 84 * x + 70 * x**2 - 20 * x**3)
+    s1 = 140 * x**3 * (1 - x) ** 3
+    s2 = 420 * x**2 * (1 - x) ** 2 * (1 - 2 * x)
+    s3 = 840 * x * (1 - x) * (1 - 5 * x + 5 * x**2)
+    return s, s1, s2, s3
+
+
+@dataclass(frozen=True)
+class SmoothStep(Reference):
+    """A set-point change from ``start`` to ``end`` over ``[t0, t0 + duration]``, three times
+    continuously differentiable (septic polynomial)."""
+
+    start: Any
+    end: Any
+    t0: Any = 0.0
+    duration: Any = 0.5
+
+    def __post_init__(self) -> None:
+        if np.any(np.asarray(self.duration) <= 0):
+            raise ValueError(f"SmoothStep.duration = {self.duration!r} s must be positive")
+
+    def __call__(self, t: Any) -> Derivatives:
+        d, T = np.asarray(self.end) - self.start, self.duration
+        s, s1, s2, s3 = _smoothstep7((np.asarray(t) - self.t0) / T)
+        return self.start + d * s, d * s1 / T, d * s2 / T**2, d * s3 / T**3
+
+    def bounds(self) -> tuple[float, float]:
+        lo = np.minimum(self.start, self.end)
+        hi = np.maximum(self.start, self.end)
+        return float(np.min(lo)), float(np.max(hi))
+
+
+@dataclass(frozen=True)
+class Sum(Reference):
+    """Sum of references, e.g. a set point plus a chain of smooth steps."""
+
+    parts: tuple[Reference, ...]
+
+    def __call__(self, t: Any) -> Derivatives:
+        out = [0.0, 0.0, 0.0, 0.0]
+        for part in self.parts:
+            out = [a + b for a, b in zip(out, part(t), strict=False)]
+        return tuple(out)  # type: ignore[return-value]
+
+    def bounds(self) -> tuple[float, float]:
+        # conservative: offsets of all parts add up
+        los, his = zip(*(p.bounds() for p in self.parts), strict=False)
+        base = self.parts[0].bounds()
+        return base[0] + sum(min(0.0, lo) for lo in los[1:]), base[1] + sum(max(0.0, hi) for hi in his[1:])
+
+
+def random_smooth(
+    rng: np.random.Generator, low: float, high: float, duration: float, n_changes: int | None = None
+) -> Reference:
+    """A random reference for training: a random set point, smooth steps to new random set points
+    at random times, and a small random sinusoid; always within ``[low, high]``."""
+    if not low < high:
+        raise ValueError(f"random_smooth needs low < high, got low={low!r}, high={high!r}")
+    span = high - low
+    amp = float(rng.uniform(0.0, 0.15)) * span
+    lo, hi = low + amp, high - amp
+    level = float(rng.uniform(lo, hi))
+    parts: list[Reference] = [Constant(level)]
+    n = int(rng.integers(0, 4)) if n_changes is None else n_changes
+    t = 0.0
+    for _ in range(n):
+        # steps never overlap, so the level is always one of the drawn set points or between two
+        t = float(rng.uniform(t + 0.5, t + max(1.0, duration / max(n, 1))))
+        if t >= duration:
+            break
+        ramp = float(rng.uniform(0.2, 1.0))
+        new = float(rng.uniform(lo, hi))
+        parts.append(SmoothStep(0.0, new - level, t0=t, duration=ramp))
+        level, t = new, t + ramp
+    if amp > 0:
+        omega = float(rng.uniform(0.5, 2.0)) * math.pi
+        parts.append(Sinusoid(0.0, amp, omega, float(rng.uniform(0, 2 * math.pi))))
+    return _Clamped(Sum(tuple(parts)), low, high) if len(parts) > 1 else parts[0]
+
+
+@dataclass(frozen=True)
+class _Clamped(Reference):
+    """A sum whose running level is known to stay in [low, high] by construction."""
+
+    inner: Reference
+    low: float
+    high: float
+
+    def __call__(self, t: Any) -> Derivatives:
+        return self.inner(t)
+
+    def bounds(self) -> tuple[float, float]:
+        return self.low, self.high
+
+
+REFERENCES: dict[str, type[Reference]] = {
+    "constant": Constant,
+    "sinusoid": Sinusoid,
+    "smooth_step": SmoothStep,
+}
+
+
+def make_reference(name: str, **kwargs: Any) -> Reference:
+    """Build a reference by name (``constant``, ``sinusoid``, ``smooth_step``)."""
+    if name not in REFERENCES:
+        raise ValueError(f"unknown reference {name!r}; valid names are {sorted(REFERENCES)}")
+    return REFERENCES[name](**kwargs)

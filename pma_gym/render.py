@@ -1,0 +1,85 @@
+"""Drawing the muscle and its load (or the joint) for ``render_mode`` "rgb_array" and "human"."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+
+class Renderer:
+    """A small matplotlib scene, drawn off-screen (Agg) or in a window ("human")."""
+
+    def __init__(self, plant_kind: str, mode: str) -> None:
+        import matplotlib
+
+        if mode == "rgb_array":
+            from matplotlib.backends.backend_agg import FigureCanvasAgg
+            from matplotlib.figure import Figure
+
+            self.fig = Figure(figsize=(4, 4), dpi=100)
+            FigureCanvasAgg(self.fig)
+        else:
+            import matplotlib.pyplot as plt
+
+            matplotlib.interactive(True)
+            self.fig = plt.figure(figsize=(4, 4), dpi=100)
+        self.kind, self.mode = plant_kind, mode
+        self.ax = self.fig.add_axes((0, 0, 1, 1))
+
+    def draw(self, env: Any) -> np.ndarray | None:
+        ax, par = self.ax, env.params
+        p, z, _ = env.state
+        ax.clear()
+        ax.set_axis_off()
+        ax.set_aspect("equal")
+        # muscle diameter from the fibre geometry: D = sqrt(h^2 - z^2)/pi (one turn), drawn x3
+        width = 3 * np.sqrt(max(par.h**2 - z**2, 0.0)) / np.pi
+        fill = float(np.clip((p - par.p0) / (par.ps - par.p0), 0, 1))
+        colour = (0.9, 0.4 * (1 - fill) + 0.2, 0.2)
+        if self.kind == "length":
+            ax.set_xlim(-0.06, 0.06)
+            ax.set_ylim(-0.12, 0.01)
+            ax.fill_between([-0.05, 0.05], 0, 0.008, color="0.3")
+            ax.add_patch(_ellipse((0, -z / 2), width, z, colour))
+            ax.add_patch(_rect((-0.015, -z - 0.02), 0.03, 0.02, "0.2"))
+            ref = env.reference(env._k * env.dt)[0][0]
+            ax.plot([-0.04, 0.04], [-ref, -ref], "b--", lw=1)
+        else:
+            alpha = float(np.nan_to_num(env.output(min(z, par.z0), 0.0)[0]))
+            L = par.L
+            ax.set_xlim(-0.02, 0.12)
+            ax.set_ylim(-0.02, 0.12)
+            ax.plot([0, L], [0, 0], color="0.3", lw=6)
+            tip = (L * np.cos(alpha), L * np.sin(alpha))
+            ax.plot([0, tip[0]], [0, tip[1]], color="0.2", lw=6)
+            a, b = np.array([L / 2, 0.0]), np.array([L / 2 * np.cos(alpha), L / 2 * np.sin(alpha)])
+            ax.plot(*zip(a, b, strict=False), color=colour, lw=2 + 400 * width)
+            ax.plot([tip[0]], [tip[1]], "s", color="0.1", ms=12)
+            ref = env.reference(env._k * env.dt)[0][0]
+            ax.plot([0, L * np.cos(ref)], [0, L * np.sin(ref)], "b--", lw=1)
+        ax.text(0.02, 0.95, f"t = {env._k * env.dt:5.2f} s  p = {p / 1e5:4.2f} bar",
+                transform=ax.transAxes, fontsize=9)
+        self.fig.canvas.draw()
+        if self.mode == "human":
+            self.fig.canvas.flush_events()
+            return None
+        return np.asarray(self.fig.canvas.buffer_rgba())[..., :3].copy()
+
+    def close(self) -> None:
+        if self.mode == "human":
+            import matplotlib.pyplot as plt
+
+            plt.close(self.fig)
+
+
+def _ellipse(centre: tuple, width: float, height: float, colour: Any):
+    from matplotlib.patches import Ellipse
+
+    return Ellipse(centre, width, height, color=colour)
+
+
+def _rect(corner: tuple, w: float, h: float, colour: Any):
+    from matplotlib.patches import Rectangle
+
+    return Rectangle(corner, w, h, color=colour)

@@ -1,0 +1,229 @@
+"""Scenarios: initial state, reference and a schedule of parameter steps (SPEC section 3).
+
+A ``Scenario`` is a fixed, fully specified episode. A ``ScenarioSampler`` draws a new scenario
+from the env's random generator at every reset (domain randomisation for training). Both are
+found by name in ``SCENARIOS``; ``get_scenario`` resolves a name, object or sampler.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from pma_gym.model.load import joint_length
+from pma_gym.params import ATM, PARAM_NAMES, PMAParams
+from pma_gym.references import Constant, Reference, Sinusoid, random_smooth
+
+PLANTS = ("length", "joint")
+#: the parameters a schedule may step (SPEC 3 and issue 2)
+SCHEDULABLE = ("ms", "ps", "T", "zdot_thr", "F_thr", "C", "K")
+
+
+@dataclass(frozen=True)
+class ParamStep:
+    """At time ``t`` [s] set the parameters in ``changes`` (name -> value) until the next step."""
+
+    t: float
+    changes: Mapping[str, float]
+
+    def __post_init__(self) -> None:
+        if not (np.isfinite(self.t) and self.t >= 0):
+            raise ValueError(f"ParamStep.t = {self.t!r} s must be finite and >= 0")
+        bad = sorted(set(self.changes) - set(SCHEDULABLE))
+        if bad:
+            raise ValueError(
+                f"ParamStep changes unknown parameter(s) {bad}; schedulable are {list(SCHEDULABLE)}"
+            )
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """One episode: plant kind, reference (output units), parameters and their schedule.
+
+    Args:
+        name: identifier, e.g. ``"thesis-6"``.
+        plant: ``"length"`` (vertical load, output z in m) or ``"joint"`` (output alpha in rad).
+        reference: desired output with three derivatives (``pma_gym.references``).
+        duration: episode length [s]; the env truncates there.
+        params: overrides of the ``PMAParams`` defaults at t = 0.
+        schedule: parameter steps, times strictly increasing and inside ``[0, duration]``.
+        z_init: initial length [m]; the episode starts at rest with the equilibrium pressure.
+        friction: friction law the scenario was defined with (``None``: the env's choice).
+    """
+
+    name: str
+    plant: str
+    reference: Reference
+    duration: float = 9.0
+    params: Mapping[str, float] = field(default_factory=dict)
+    schedule: tuple[ParamStep, ...] = ()
+    z_init: float = 0.065
+    friction: str | None = None
+    description: str = ""
+
+    def __post_init__(self) -> None:
+        if self.plant not in PLANTS:
+            raise ValueError(f"Scenario.plant = {self.plant!r}; valid plants are {list(PLANTS)}")
+        if not (np.isfinite(self.duration) and self.duration > 0):
+            raise ValueError(f"Scenario.duration = {self.duration!r} s must be positive")
+        bad = sorted(set(self.params) - set(PARAM_NAMES))
+        if bad:
+            raise ValueError(f"Scenario.params has unknown name(s) {bad}; valid are {list(PARAM_NAMES)}")
+        times = [s.t for s in self.schedule]
+        if any(b <= a for a, b in zip(times, times[1:], strict=False)):
+            raise ValueError(f"Scenario schedule times {times} must be strictly increasing")
+        if times and times[-1] > self.duration:
+            raise ValueError(
+                f"Scenario schedule time {times[-1]!r} s lies after the duration {self.duration!r} s"
+            )
+        if self.friction is not None and self.friction not in ("karnopp", "viscous"):
+            raise ValueError(f"Scenario.friction = {self.friction!r}; valid are ['karnopp', 'viscous']")
+        p = self.initial_params()  # validates the values too
+        lo = float(np.max(p.z_min))
+        hi = float(np.min(p.z0 if self.plant == "joint" else p.z_upper))
+        if not lo < self.z_init < hi:
+            raise ValueError(
+                f"Scenario.z_init = {self.z_init!r} m lies outside the working range ({lo:g}, {hi:g}) m"
+            )
+
+    def initial_params(self, base: PMAParams | None = None) -> PMAParams:
+        """Parameters at t = 0: ``base`` (default: Table 4.1) with this scenario's overrides."""
+        return (base or PMAParams()).with_changes(**self.params)
+
+    def step_times(self) -> list[float]:
+        return [s.t for s in self.schedule]
+
+
+class ScenarioSampler:
+    """Draws a scenario from a generator at each reset. Subclasses implement ``sample``."""
+
+    plant: str
+    name: str
+
+    def sample(self, rng: np.random.Generator) -> Scenario:  # pragma: no cover - interface
+        raise NotImplementedError
+
+
+#: output range used by random references: metres (length) or radians (joint)
+REFERENCE_RANGE = {"length": (0.056, 0.072), "joint": (0.8, 1.3)}
+
+
+@dataclass(frozen=True)
+class RandomScenario(ScenarioSampler):
+    """Domain-randomised episodes for training (issue 4): a random smooth reference, a random
+    mass, random friction thresholds, and 0..``max_steps`` random steps of mass, ps and T at
+    random times. Ranges are (low, high) tuples."""
+
+    plant: str = "joint"
+    name: str = "random"
+    duration: float = 9.0
+    mass: tuple[float, float] | None = None  # default per plant
+    ps: tuple[float, float] = (2.5 * ATM, 5.0 * ATM)
+    T: tuple[float, float] = (288.0, 318.0)
+    zdot_thr: tuple[float, float] = (1e-5, 1e-3)  # log-uniform
+    F_thr: tuple[float, float] = (0.1, 1.0)
+    max_steps: int = 3
+    reference_range: tuple[float, float] | None = None
+
+    def __post_init__(self) -> None:
+        if self.plant not in PLANTS:
+            raise ValueError(f"RandomScenario.plant = {self.plant!r}; valid plants are {list(PLANTS)}")
+        for name in ("mass", "ps", "T", "zdot_thr", "F_thr", "reference_range"):
+            rng = getattr(self, name)
+            if rng is not None and not (len(rng) == 2 and rng[0] <= rng[1]):
+                raise ValueError(f"RandomScenario.{name} = {rng!r} must be a (low, high) pair")
+
+    def sample(self, rng: np.random.Generator) -> Scenario:
+        mass = self.mass or ((0.5, 1.5) if self.plant == "length" else (0.5, 1.0))
+        lo, hi = self.reference_range or REFERENCE_RANGE[self.plant]
+        ref = random_smooth(rng, lo, hi, self.duration)
+        log_thr = np.log(self.zdot_thr)
+        params = {
+            "ms": float(rng.uniform(*mass)),
+            "zdot_thr": float(np.exp(rng.uniform(*log_thr))),
+            "F_thr": float(rng.uniform(*self.F_thr)),
+        }
+        n = int(rng.integers(0, self.max_steps + 1))
+        times = np.sort(rng.uniform(0.5, self.duration, size=n))
+        schedule = []
+        for t in times:
+            which = str(rng.choice(["ms", "ps", "T"]))
+            value = float(rng.uniform(*{"ms": mass, "ps": self.ps, "T": self.T}[which]))
+            schedule.append(ParamStep(float(t), {which: value}))
+        y0 = float(ref(0.0)[0])
+        z0 = y0 if self.plant == "length" else float(joint_length(y0, PMAParams()))
+        return Scenario(
+            name=self.name, plant=self.plant, reference=ref, duration=self.duration,
+            params=params, schedule=tuple(schedule), z_init=z0,
+        )
+
+
+# ---------------------------------------------------------------- thesis catalogue (SPEC 3)
+Z_SET = 0.060  # m
+LENGTH_SINE = Sinusoid(0.060, 0.004, math.pi)
+JOINT_SINE = Sinusoid(1.1, 0.2, math.pi)
+
+
+def _steps(name: str, middle: float, outer: float) -> tuple[ParamStep, ...]:
+    return (ParamStep(3.0, {name: middle}), ParamStep(6.0, {name: outer}))
+
+
+def _thesis() -> dict[str, Scenario]:
+    out: dict[str, Scenario] = {}
+
+    def add(exp: str, plant: str, friction: str, ref: Reference, params: dict, schedule=(), desc=""):
+        name = f"thesis-{exp}"
+        out[name] = Scenario(name, plant, ref, 9.0, params, tuple(schedule), 0.065, friction, desc)
+
+    for m in (0.5, 1.0, 1.5):
+        add(f"1-{m}kg", "length", "karnopp", Constant(Z_SET), {"ms": m}, (), f"Fig. 5.2, ms = {m} kg")
+    mass_len = _steps("ms", 1.0, 1.5)
+    add("2", "length", "karnopp", Constant(Z_SET), {"ms": 1.5}, mass_len, "Fig. 5.3")
+    add("3", "length", "karnopp", LENGTH_SINE, {"ms": 1.5}, mass_len, "Fig. 5.4")
+    add("4", "length", "viscous", Constant(Z_SET), {"ms": 1.5}, mass_len, "Fig. 5.5")
+    add("5", "length", "viscous", LENGTH_SINE, {"ms": 1.5}, mass_len, "Fig. 5.6")
+    mass_joint = _steps("ms", 0.5, 0.75)
+    add("6", "joint", "karnopp", Constant(0.9), {"ms": 0.75}, mass_joint, "Fig. 5.7")
+    add("7", "joint", "karnopp", JOINT_SINE, {"ms": 0.75}, mass_joint, "Fig. 5.8")
+    ps0 = 3 * ATM
+    add("8", "joint", "karnopp", Constant(1.2), {"ms": 0.75}, _steps("ps", 202488.0, ps0), "Fig. 5.9")
+    add("9", "joint", "karnopp", Constant(1.2), {"ms": 0.75}, _steps("ps", 5 * ATM, ps0), "Fig. 5.10")
+    add("10", "joint", "karnopp", JOINT_SINE, {"ms": 0.75}, _steps("ps", 5 * ATM, ps0), "Fig. 5.11")
+    add("11", "joint", "karnopp", Constant(1.2), {"ms": 0.75}, _steps("T", 318.0, 298.0), "Fig. 5.12")
+    add("12", "joint", "karnopp", JOINT_SINE, {"ms": 0.75}, mass_joint, "Fig. 5.13 (as 7)")
+    add("13", "joint", "karnopp", JOINT_SINE, {"ms": 0.75, "zdot_thr": 0.02}, mass_joint, "Fig. 5.14")
+    add("14", "joint", "karnopp", JOINT_SINE, {"ms": 0.75, "F_thr": 0.15}, mass_joint, "Fig. 5.15")
+    add("15", "joint", "karnopp", JOINT_SINE, {"ms": 0.75, "F_thr": 1.0}, mass_joint, "Fig. 5.16")
+    return out
+
+
+THESIS_SCENARIOS: dict[str, Scenario] = _thesis()
+
+SCENARIOS: dict[str, Scenario | Callable[[str], ScenarioSampler]] = {
+    **THESIS_SCENARIOS,
+    "random": lambda plant: RandomScenario(plant=plant),
+}
+
+DEFAULT_SCENARIO = {"length": "thesis-2", "joint": "thesis-6"}
+
+
+def get_scenario(scenario: Any, plant: str) -> Scenario | ScenarioSampler:
+    """Resolve a scenario name, ``Scenario`` or ``ScenarioSampler`` for the given plant kind."""
+    if isinstance(scenario, str):
+        if scenario not in SCENARIOS:
+            raise ValueError(f"unknown scenario {scenario!r}; valid names are {list(SCENARIOS)}")
+        entry = SCENARIOS[scenario]
+        scenario = entry if isinstance(entry, Scenario) else entry(plant)
+    if not isinstance(scenario, (Scenario, ScenarioSampler)):
+        raise ValueError(
+            f"scenario must be a name, a Scenario or a ScenarioSampler, got {scenario!r}"
+        )
+    if scenario.plant != plant:
+        raise ValueError(
+            f"scenario {scenario.name!r} is for the {scenario.plant!r} plant, not {plant!r}"
+        )
+    return scenario
