@@ -1,18 +1,31 @@
-"""Command line: ``pma-gym reproduce | train | benchmark`` (subcommands register themselves)."""
+"""Command line: ``pma-gym reproduce | train | benchmark``.
+
+Each subcommand lives in its own module, which exposes ``register(subparsers)`` adding its
+parser with ``set_defaults(func=...)``; heavy imports (torch, SB3) happen inside ``func``.
+"""
 
 from __future__ import annotations
 
 import argparse
+import importlib
 import sys
+
+COMMANDS = (
+    ("reproduce", "pma_gym.reproduce"),
+    ("train", "train.cli"),
+    ("benchmark", "pma_gym.benchmark"),
+)
 
 
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
-        prog="pma-gym", description="Pneumatic muscle actuator simulation, reproduction and benchmarks."
+        prog="pma-gym",
+        description="Pneumatic muscle actuator simulation: thesis reproduction, RL training, benchmarks.",
     )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
-    _ = sub  # subcommands are added by the modules below as they land
+    for _name, module in COMMANDS:
+        importlib.import_module(module).register(sub)
     return parser
 
 
@@ -21,7 +34,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         return int(args.func(args) or 0)
-    except (ValueError, FileNotFoundError) as exc:  # one readable line, no traceback
+    except (ValueError, FileNotFoundError, KeyboardInterrupt) as exc:  # one readable line, no traceback
         print(f"pma-gym {args.command}: error: {exc}", file=sys.stderr)
         return 2
 
