@@ -1,5 +1,6 @@
 """Classical controllers on the shared policy protocol."""
 
+from baselines.flatness import FlatnessController, flatness_voltage, gains_from_poles
 from baselines.protocol import ConstantPolicy, Policy
 
-__all__ = ["ConstantPolicy", "Policy"]
+__all__ = ["ConstantPolicy", "FlatnessController", "Policy", "flatness_voltage", "gains_from_poles"]

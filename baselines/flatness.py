@@ -1,0 +1,266 @@
+"""The thesis' flatness-based tracking controller (thesis chapter 5, SPEC section 2).
+
+The plant has relative degree 3 = its order, so it is exactly input-output linearisable: the
+third derivative of the length is affine in the valve mass flow,
+
+    z''' = psi6 - dV/dz * a7 / (ms*V) * mdot,
+
+where ``psi6`` collects the drift terms (5.35-5.38, B.2 code). Prescribing z''' = nu with the
+stabilising outer loop nu = yd''' + K2*(yd'' - y'') + K1*(yd' - y') + K0*(yd - y) (5.23-5.36)
+gives an error that decays with the chosen poles. The controller here is split in three pure
+array functions so that a batched vector env can call them for N plants at once:
+
+* ``outer_loop``: nu from the reference and the measured (or reconstructed) output derivatives;
+* ``required_mass_flow``: the mass flow that makes z''' = nu (unique for every valve);
+* ``voltage_for_mass_flow``: the inverse of the valve map at the current pressure.
+
+``flatness_voltage`` composes them; ``FlatnessController`` wraps it on the policy protocol of
+``baselines.protocol``. All physics comes from ``pma_gym.model``; nothing is re-derived here.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from typing import Any
+
+import numpy as np
+
+from pma_gym.model.load import LOADS, joint_external_force_rate
+from pma_gym.model.muscle import muscle_volume, muscle_volume_slope
+from pma_gym.model.plant import net_force
+from pma_gym.model.valve import thesis_flow_function
+from pma_gym.params import PMAParams
+
+#: the loads the controller knows, by the plant kind of the envs ("length" -> vertical mass)
+PLANT_LOADS = {"length": "vertical", "joint": "joint", "vertical": "vertical"}
+KNOWLEDGE = ("oracle", "nominal")
+ACCELERATION = ("measured", "model")
+
+# smallest |d mdot / dU| (kg/(s V)) and |dV/dz| (m^2) used as divisors: where the valve gain
+# vanishes (p -> ps with the thesis valve, B(p) -> 0) or the volume slope does (z -> h/sqrt(3)),
+# the required voltage is unbounded; the divisor is floored so the answer saturates, never NaN.
+_TINY_GAIN = 1e-30
+_TINY_SLOPE = 1e-12
+
+
+def gains_from_poles(poles: Sequence[complex]) -> tuple[float, float, float]:
+    """Outer-loop gains (K0, K1, K2) placing the error poles at P1..P3 (thesis 5.32-5.34).
+
+    K2 = -(P1+P2+P3), K1 = P1P2 + P2P3 + P1P3, K0 = -P1P2P3; poles -25, -25, -25 give
+    (15625, 1875, 75) (Table 5.1). Complex poles must come as a conjugate pair.
+    """
+    pts = [complex(p) for p in poles]
+    if len(pts) != 3:
+        raise ValueError(f"poles = {poles!r}: need exactly three poles (the plant has order 3)")
+    if any(p.real >= 0 for p in pts):
+        raise ValueError(f"poles = {poles!r}: every pole must have a negative real part")
+    p1, p2, p3 = pts
+    k2, k1, k0 = -(p1 + p2 + p3), p1 * p2 + p2 * p3 + p1 * p3, -(p1 * p2 * p3)
+    if max(abs(k.imag) for k in (k0, k1, k2)) > 1e-9 * max(1.0, abs(k0)):
+        raise ValueError(f"poles = {poles!r}: complex poles must come as a conjugate pair")
+    return float(k0.real), float(k1.real), float(k2.real)
+
+
+def outer_loop(z: Any, zdot: Any, zddot: Any, ref: Sequence[Any], gains: Sequence[float]) -> Any:
+    """nu = yd''' + K2*(yd'' - y'') + K1*(yd' - y') + K0*(yd - y) (thesis 5.36, sign of B.2), m/s^3."""
+    yd, yd1, yd2, yd3 = ref
+    k0, k1, k2 = gains
+    return yd3 + k2 * (yd2 - zddot) + k1 * (yd1 - zdot) + k0 * (yd - z)
+
+
+def required_mass_flow(
+    nu: Any, p: Any, z: Any, zdot: Any, zddot: Any, params: PMAParams, load: str = "vertical"
+) -> Any:
+    """Mass flow that makes z''' = nu (thesis 5.35-5.38 solved for mdot = psi1*U), kg/s.
+
+    psi3 = chi/V*p*dV/dz*z', psi4 = 2/ms*a10*(p - p0)*z*z' - K/ms*z' - C/ms*z''
+    [+ dFext/dt / ms, joint, 5.40], psi6 = dV/dz/ms*psi3 + psi4, and
+    z''' = psi6 - dV/dz*a7/(ms*V)*mdot, so mdot = (psi6 - nu)*ms*V/(a7*dV/dz).
+    """
+    ms = params.ms
+    vol = muscle_volume(z, params)
+    slope = muscle_volume_slope(z, params)
+    psi3 = params.chi / vol * p * slope * zdot
+    psi4 = 2.0 / ms * params.a10 * (p - params.p0) * z * zdot - params.K / ms * zdot - params.C / ms * zddot
+    if load == "joint":
+        psi4 = psi4 + joint_external_force_rate(z, zdot, params) / ms
+    elif load != "vertical":
+        raise ValueError(f"load = {load!r}; valid loads are ['joint', 'vertical']")
+    psi6 = slope / ms * psi3 + psi4
+    slope = np.maximum(slope, _TINY_SLOPE)
+    return (psi6 - nu) * ms * vol / (params.a7 * slope)
+
+
+def thesis_voltage_for_mass_flow(mdot: Any, p: Any, params: PMAParams) -> Any:
+    """Inverse of the thesis valve mdot = a1*U*sign(B)*sqrt(|B|) (eq. 4.1-4.3) at pressure p, V.
+
+    psi1 = a1*sqrt(B(p)) (5.35) is the valve gain d mdot/dU; above the supply pressure B < 0 and
+    the gain changes sign, as in the plant's valve. Near p = ps the gain vanishes; it is floored
+    at a tiny magnitude so the voltage saturates instead of becoming inf or NaN.
+    """
+    b = thesis_flow_function(p, params)
+    gain = params.a1 * np.sqrt(np.abs(b))
+    gain = np.maximum(gain, _TINY_GAIN) * np.where(b < 0, -1.0, 1.0)
+    return mdot / gain
+
+
+#: inverse valve maps (mdot, p, params) -> U; the physical valve's inverse is added by issue 5/SPEC 4
+VALVE_INVERSES: dict[str, Callable[[Any, Any, PMAParams], Any]] = {
+    "thesis": thesis_voltage_for_mass_flow,
+}
+
+
+def voltage_for_mass_flow(
+    mdot: Any, p: Any, params: PMAParams, valve: str = "thesis", u_max: float = np.inf
+) -> Any:
+    """The voltage giving mass flow ``mdot`` at pressure ``p`` through ``valve``, clipped to ±u_max, V."""
+    if valve not in VALVE_INVERSES:
+        raise ValueError(
+            f"valve = {valve!r} has no inverse in the flatness controller yet; "
+            f"valid valves are {sorted(VALVE_INVERSES)}"
+        )
+    u = VALVE_INVERSES[valve](mdot, p, params)
+    return np.minimum(np.maximum(u, -u_max), u_max)
+
+
+def flatness_voltage(
+    p: Any,
+    z: Any,
+    zdot: Any,
+    zddot: Any,
+    ref: Sequence[Any],
+    params: PMAParams,
+    gains: Sequence[float] = (15625.0, 1875.0, 75.0),
+    load: str = "vertical",
+    valve: str = "thesis",
+    u_max: float = np.inf,
+) -> Any:
+    """Flatness-based control voltage U = (nu - psi6)/psi5 (thesis 5.35-5.38, SPEC 2), V.
+
+    Args:
+        p, z, zdot, zddot: pressure [Pa], length [m] and its two derivatives, any batch shape.
+        ref: (yd, yd', yd'', yd''') in length units (for the joint, mapped from the angle).
+        params: the parameters the controller believes (fields may be arrays of the batch shape).
+        gains: (K0, K1, K2) of the outer loop (``gains_from_poles``).
+        load: ``"vertical"`` or ``"joint"`` (adds dFext/dt, 5.40).
+        valve: which valve map to invert (``"thesis"``).
+        u_max: saturation of the result; never NaN, also where the valve gain vanishes.
+    """
+    nu = outer_loop(z, zdot, zddot, ref, gains)
+    mdot = required_mass_flow(nu, p, z, zdot, zddot, params, load)
+    return voltage_for_mass_flow(mdot, p, params, valve, u_max)
+
+
+def model_acceleration(p: Any, z: Any, zdot: Any, params: PMAParams, load: str = "vertical") -> Any:
+    """z'' reconstructed from the slip model (F_net - C*z')/ms (thesis 4.27), m/s^2.
+
+    Unlike the plant's own acceleration it is not zero in stick; SPEC 2 shows this lets the loop
+    lock in stick with a standing error.
+    """
+    f_load = LOADS[load](z, params)
+    return (net_force(p, z, f_load, params) - params.C * zdot) / params.ms
+
+
+def _choice(name: str, value: Any, allowed: Sequence[str]) -> str:
+    if value not in allowed:
+        raise ValueError(f"{name} = {value!r} is not allowed; valid values are {list(allowed)}")
+    return value
+
+
+class FlatnessController:
+    """The thesis' flatness-based controller on the policy protocol (``reset``, ``act``).
+
+    Args:
+        plant: ``"length"`` (vertical mass) or ``"joint"``; ``reset(env)`` takes the env's kind.
+        poles: the three error poles (default -25 x3: K2 = 75, K1 = 1875, K0 = 15625, Table 5.1).
+        knowledge: ``"oracle"``: the controller uses the plant's current parameters from
+            ``info["params"]`` each step, as the thesis does (it sees every mass, ps or T step);
+            ``"nominal"``: it uses ``params`` (default ``PMAParams()``, i.e. Table 4.1 with
+            ms = 1.0 kg) and is blind to the scenario's initial values and steps; pass e.g.
+            ``PMAParams(ms=0.75)`` to give it the right nominal mass.
+        acceleration: ``"measured"`` (default, the thesis): the plant's own z'' from
+            ``info["zddot"]``, zero in stick; ``"model"``: reconstructed as (F_net - C*z')/ms
+            from p, z, z' with the controller's parameters (can lock in stick, SPEC 2).
+        params: the nominal parameters (used by ``knowledge="nominal"``).
+        u_max: output saturation [V]; ``reset(env)`` takes the env's ``u_max``.
+        valve: the valve map to invert (``"thesis"``); ``reset(env)`` takes the env's valve.
+        control_period: period the policy acts at [s]; ``None``: every env step.
+
+    ``act(obs, info)`` reads ``p, z, zdot, zddot, ref`` (length units) and, for the oracle,
+    ``params`` from ``info`` and returns ``np.array([U], dtype=np.float32)`` in [-u_max, u_max].
+    """
+
+    def __init__(
+        self,
+        plant: str = "joint",
+        poles: Sequence[complex] = (-25.0, -25.0, -25.0),
+        knowledge: str = "oracle",
+        acceleration: str = "measured",
+        params: PMAParams | None = None,
+        u_max: float = 5.0,
+        valve: str = "thesis",
+        control_period: float | None = None,
+    ) -> None:
+        self.plant = _choice("plant", plant, ("length", "joint"))
+        self.poles = tuple(poles)
+        self.gains = gains_from_poles(self.poles)
+        self.knowledge = _choice("knowledge", knowledge, KNOWLEDGE)
+        self.acceleration = _choice("acceleration", acceleration, ACCELERATION)
+        if params is not None and not isinstance(params, PMAParams):
+            raise ValueError(f"params must be a PMAParams or None, got {params!r}")
+        self.params = params or PMAParams()
+        if not (isinstance(u_max, (int, float)) and np.isfinite(u_max) and u_max > 0):
+            raise ValueError(f"u_max = {u_max!r} is not allowed; it must be a positive finite number")
+        self.u_max = float(u_max)
+        self.valve = _choice("valve", valve, tuple(VALVE_INVERSES))
+        self.control_period = control_period
+        self._cached_dict: dict | None = None
+        self._cached_params: PMAParams = self.params
+
+    @property
+    def load(self) -> str:
+        return PLANT_LOADS[self.plant]
+
+    def reset(self, env: Any = None) -> None:
+        """Start an episode; with an env, adopt its plant kind, ``u_max`` and valve."""
+        self._cached_dict = None
+        if env is None:
+            return
+        env = getattr(env, "unwrapped", env)
+        kind = getattr(env, "plant_kind", None)
+        if kind is not None:
+            self.plant = _choice("env.plant_kind", kind, ("length", "joint"))
+        if getattr(env, "u_max", None) is not None:
+            self.u_max = float(env.u_max)
+        valve = getattr(env, "valve", None)
+        if isinstance(valve, str):
+            self.valve = _choice("env.valve", valve, tuple(VALVE_INVERSES))
+
+    def _believed_params(self, info: dict) -> PMAParams:
+        if self.knowledge == "nominal":
+            return self.params
+        d = info.get("params")
+        if d is None:
+            raise ValueError("knowledge='oracle' needs info['params'] (the plant's current parameters)")
+        if isinstance(d, PMAParams):
+            return d
+        if d != self._cached_dict:  # rebuild only when the scenario stepped a parameter
+            self._cached_params = PMAParams(**d)
+            self._cached_dict = dict(d)
+        return self._cached_params
+
+    def voltage(self, info: dict) -> float:
+        """The unsaturated-then-clipped control voltage for one plant, V."""
+        par = self._believed_params(info)
+        p, z, zdot = info["p"], info["z"], info["zdot"]
+        if self.acceleration == "measured":
+            zddot = info["zddot"]
+        else:
+            zddot = model_acceleration(p, z, zdot, par, self.load)
+        u = flatness_voltage(
+            p, z, zdot, zddot, info["ref"], par, self.gains, self.load, self.valve, self.u_max
+        )
+        return float(u)
+
+    def act(self, obs: np.ndarray, info: dict) -> np.ndarray:
+        return np.array([self.voltage(info)], dtype=np.float32)
