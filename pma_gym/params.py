@@ -80,7 +80,13 @@ class PMAParams:
 
     def __post_init__(self) -> None:
         for name, (lo, lo_inc, hi, hi_inc, unit) in _RANGES.items():
-            value = np.asarray(getattr(self, name), dtype=float)
+            try:
+                value = np.asarray(getattr(self, name), dtype=float)
+            except (TypeError, ValueError):
+                raise ValueError(
+                    f"PMAParams.{name} = {getattr(self, name)!r} is not a number; allowed range "
+                    f"{_describe(lo, lo_inc, hi, hi_inc)} {unit}"
+                ) from None
             ok = np.isfinite(value)
             ok &= (value >= lo) if lo_inc else (value > lo)
             ok &= (value <= hi) if hi_inc else (value < hi)
@@ -96,6 +102,11 @@ class PMAParams:
         if np.any(np.asarray(self.z_min) >= np.asarray(self.z_max)):
             raise ValueError(
                 f"PMAParams.z_min = {self.z_min!r} m must be below z_max = {self.z_max!r} m"
+            )
+        if np.any(np.asarray(self.z_min) >= self.z_upper):
+            raise ValueError(
+                f"PMAParams.z_min = {self.z_min!r} m must be below the working range's upper end "
+                f"min(z_max, h/sqrt(3)) = {self.z_upper!r} m (h = {self.h!r} m)"
             )
         if np.any(np.asarray(self.L) <= np.asarray(self.z0)):
             raise ValueError(

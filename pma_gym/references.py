@@ -8,6 +8,7 @@ a batch of plants.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 from typing import Any
@@ -15,6 +16,17 @@ from typing import Any
 import numpy as np
 
 Derivatives = tuple[Any, Any, Any, Any]
+
+
+def _check_finite(owner: str, **values: Any) -> None:
+    """ValueError naming ``owner.name`` unless every value is a finite number (or array of them)."""
+    for name, value in values.items():
+        try:
+            ok = bool(np.all(np.isfinite(np.asarray(value, dtype=float))))
+        except (TypeError, ValueError):
+            ok = False
+        if not ok:
+            raise ValueError(f"{owner}.{name} = {value!r} is not allowed; it must be a finite number")
 
 
 class Reference:
@@ -34,6 +46,9 @@ class Constant(Reference):
 
     value: Any
 
+    def __post_init__(self) -> None:
+        _check_finite("Constant", value=self.value)
+
     def __call__(self, t: Any) -> Derivatives:
         y = self.value + 0.0 * np.asarray(t)
         zero = np.zeros_like(y)
@@ -51,6 +66,10 @@ class Sinusoid(Reference):
     amplitude: Any
     omega: Any = math.pi
     phase: Any = 0.0
+
+    def __post_init__(self) -> None:
+        _check_finite("Sinusoid", offset=self.offset, amplitude=self.amplitude, omega=self.omega,
+                      phase=self.phase)
 
     def __call__(self, t: Any) -> Derivatives:
         a, w, arg = self.amplitude, self.omega, self.omega * np.asarray(t) + self.phase
@@ -83,6 +102,7 @@ class SmoothStep(Reference):
     duration: Any = 0.5
 
     def __post_init__(self) -> None:
+        _check_finite("SmoothStep", start=self.start, end=self.end, t0=self.t0, duration=self.duration)
         if np.any(np.asarray(self.duration) <= 0):
             raise ValueError(f"SmoothStep.duration = {self.duration!r} s must be positive")
 
@@ -121,8 +141,17 @@ def random_smooth(
 ) -> Reference:
     """A random reference for training: a random set point, smooth steps to new random set points
     at random times, and a small random sinusoid; always within ``[low, high]``."""
+    _check_finite("random_smooth", low=low, high=high, duration=duration)
     if not low < high:
         raise ValueError(f"random_smooth needs low < high, got low={low!r}, high={high!r}")
+    if not duration > 0:
+        raise ValueError(f"random_smooth.duration = {duration!r} s is not allowed; it must be positive")
+    if n_changes is not None and (
+        isinstance(n_changes, bool) or not isinstance(n_changes, (int, np.integer)) or n_changes < 0
+    ):
+        raise ValueError(
+            f"random_smooth.n_changes = {n_changes!r} is not allowed; it must be None or an integer >= 0"
+        )
     span = high - low
     amp = float(rng.uniform(0.0, 0.15)) * span
     lo, hi = low + amp, high - amp
@@ -171,4 +200,12 @@ def make_reference(name: str, **kwargs: Any) -> Reference:
     """Build a reference by name (``constant``, ``sinusoid``, ``smooth_step``)."""
     if name not in REFERENCES:
         raise ValueError(f"unknown reference {name!r}; valid names are {sorted(REFERENCES)}")
-    return REFERENCES[name](**kwargs)
+    cls = REFERENCES[name]
+    allowed = [f.name for f in dataclasses.fields(cls)]
+    unknown = sorted(set(kwargs) - set(allowed))
+    if unknown:
+        raise ValueError(f"reference {name!r} has no argument(s) {unknown}; valid are {allowed}")
+    try:
+        return cls(**kwargs)
+    except TypeError as exc:  # a required argument is missing
+        raise ValueError(f"reference {name!r}: {exc}; arguments are {allowed}") from None

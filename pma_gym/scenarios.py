@@ -14,13 +14,18 @@ from typing import Any
 
 import numpy as np
 
-from pma_gym.model.load import joint_length
+from pma_gym.model.load import joint_external_force, joint_length, vertical_load_force
+from pma_gym.model.plant import equilibrium_pressure
 from pma_gym.params import ATM, PARAM_NAMES, PMAParams
 from pma_gym.references import Constant, Reference, Sinusoid, random_smooth
 
 PLANTS = ("length", "joint")
 #: the parameters a schedule may step (SPEC 3 and issue 2)
 SCHEDULABLE = ("ms", "ps", "T", "zdot_thr", "F_thr", "C", "K")
+
+
+def _is_number(value: Any) -> bool:
+    return isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, bool)
 
 
 @dataclass(frozen=True)
@@ -31,13 +36,20 @@ class ParamStep:
     changes: Mapping[str, float]
 
     def __post_init__(self) -> None:
-        if not (np.isfinite(self.t) and self.t >= 0):
+        if not (_is_number(self.t) and np.isfinite(self.t) and self.t >= 0):
             raise ValueError(f"ParamStep.t = {self.t!r} s must be finite and >= 0")
+        if not isinstance(self.changes, Mapping):
+            raise ValueError(
+                f"ParamStep.changes = {self.changes!r} must be a mapping of parameter name -> value"
+            )
         bad = sorted(set(self.changes) - set(SCHEDULABLE))
         if bad:
             raise ValueError(
                 f"ParamStep changes unknown parameter(s) {bad}; schedulable are {list(SCHEDULABLE)}"
             )
+        for name, value in self.changes.items():
+            if not (_is_number(value) and np.isfinite(value)):
+                raise ValueError(f"ParamStep.changes[{name!r}] = {value!r} must be a finite number")
 
 
 @dataclass(frozen=True)
@@ -70,9 +82,16 @@ class Scenario:
             raise ValueError(f"Scenario.plant = {self.plant!r}; valid plants are {list(PLANTS)}")
         if not (np.isfinite(self.duration) and self.duration > 0):
             raise ValueError(f"Scenario.duration = {self.duration!r} s must be positive")
+        if not isinstance(self.reference, Reference):
+            raise ValueError(
+                f"Scenario.reference = {self.reference!r} must be a pma_gym.references.Reference"
+            )
         bad = sorted(set(self.params) - set(PARAM_NAMES))
         if bad:
             raise ValueError(f"Scenario.params has unknown name(s) {bad}; valid are {list(PARAM_NAMES)}")
+        not_steps = [s for s in self.schedule if not isinstance(s, ParamStep)]
+        if not_steps:
+            raise ValueError(f"Scenario.schedule entries {not_steps!r} are not ParamStep objects")
         times = [s.t for s in self.schedule]
         if any(b <= a for a, b in zip(times, times[1:], strict=False)):
             raise ValueError(f"Scenario schedule times {times} must be strictly increasing")
@@ -82,13 +101,19 @@ class Scenario:
             )
         if self.friction is not None and self.friction not in ("karnopp", "viscous"):
             raise ValueError(f"Scenario.friction = {self.friction!r}; valid are ['karnopp', 'viscous']")
-        p = self.initial_params()  # validates the values too
-        lo = float(np.max(p.z_min))
-        hi = float(np.min(p.z0 if self.plant == "joint" else p.z_upper))
-        if not lo < self.z_init < hi:
-            raise ValueError(
-                f"Scenario.z_init = {self.z_init!r} m lies outside the working range ({lo:g}, {hi:g}) m"
-            )
+        try:
+            p = self.initial_params()  # validates the values too
+        except ValueError as exc:
+            raise ValueError(f"Scenario {self.name!r}: params: {exc}") from None
+        later = p
+        for step in self.schedule:  # every parameter set the schedule reaches must be valid
+            try:
+                later = later.with_changes(**step.changes)
+            except ValueError as exc:
+                raise ValueError(
+                    f"Scenario {self.name!r}: schedule step at t = {step.t!r} s: {exc}"
+                ) from None
+        check_initial_length(self.z_init, self.plant, p, f"Scenario.z_init ({self.name!r})")
 
     def initial_params(self, base: PMAParams | None = None) -> PMAParams:
         """Parameters at t = 0: ``base`` (default: Table 4.1) with this scenario's overrides."""
@@ -96,6 +121,26 @@ class Scenario:
 
     def step_times(self) -> list[float]:
         return [s.t for s in self.schedule]
+
+
+def check_initial_length(z: Any, plant: str, params: PMAParams, what: str) -> None:
+    """ValueError unless length ``z`` lies strictly inside the plant's working range (SPEC 1.2-1.3)
+    and the equilibrium pressure there (4.48) is a positive finite pressure."""
+    lo = float(np.max(params.z_min))
+    hi = float(np.min(params.z0 if plant == "joint" else params.z_upper))
+    if not (_is_number(z) and lo < z < hi):
+        edge = "z0" if plant == "joint" else "min(z_max, h/sqrt(3))"
+        raise ValueError(
+            f"{what} = {z!r} m lies outside the working range of the {plant} plant "
+            f"({lo:g}, {hi:g}) m, i.e. (z_min, {edge})"
+        )
+    load = joint_external_force(z, params) if plant == "joint" else vertical_load_force(z, params)
+    p = equilibrium_pressure(z, load, params)
+    if not (np.all(np.isfinite(p)) and np.all(p > 0)):
+        raise ValueError(
+            f"{what} = {z!r} m needs an equilibrium pressure of {np.asarray(p).tolist()} Pa (eq. 4.48), "
+            "which is not a positive pressure: the load cannot be held there with these parameters"
+        )
 
 
 class ScenarioSampler:
@@ -132,10 +177,44 @@ class RandomScenario(ScenarioSampler):
     def __post_init__(self) -> None:
         if self.plant not in PLANTS:
             raise ValueError(f"RandomScenario.plant = {self.plant!r}; valid plants are {list(PLANTS)}")
+        if not (_is_number(self.duration) and np.isfinite(self.duration) and self.duration > 0):
+            raise ValueError(f"RandomScenario.duration = {self.duration!r} s must be positive and finite")
+        if isinstance(self.max_steps, bool) or not isinstance(self.max_steps, (int, np.integer)) \
+                or self.max_steps < 0:
+            raise ValueError(f"RandomScenario.max_steps = {self.max_steps!r} must be an integer >= 0")
         for name in ("mass", "ps", "T", "zdot_thr", "F_thr", "reference_range"):
             rng = getattr(self, name)
-            if rng is not None and not (len(rng) == 2 and rng[0] <= rng[1]):
-                raise ValueError(f"RandomScenario.{name} = {rng!r} must be a (low, high) pair")
+            if rng is None:
+                continue
+            try:
+                ok = len(rng) == 2 and all(_is_number(v) and np.isfinite(v) for v in rng) and rng[0] <= rng[1]
+            except TypeError:
+                ok = False
+            if not ok:
+                raise ValueError(
+                    f"RandomScenario.{name} = {rng!r} must be a (low, high) pair of finite numbers, "
+                    "low <= high"
+                )
+        # the ends of every range must be valid parameter values (PMAParams says which)
+        for name, field_name in (("mass", "ms"), ("ps", "ps"), ("T", "T"), ("zdot_thr", "zdot_thr"),
+                                 ("F_thr", "F_thr")):
+            rng = getattr(self, name)
+            for v in rng or ():
+                try:
+                    PMAParams().with_changes(**{field_name: v})
+                except ValueError as exc:
+                    raise ValueError(f"RandomScenario.{name} = {rng!r}: {exc}") from None
+        if self.zdot_thr[0] <= 0:
+            raise ValueError(
+                f"RandomScenario.zdot_thr = {self.zdot_thr!r} must be positive (it is drawn log-uniformly)"
+            )
+        if self.reference_range is not None:
+            what = f"RandomScenario.reference_range = {self.reference_range!r}:"
+            for y in self.reference_range:
+                if self.plant == "joint" and not y > 0:
+                    raise ValueError(f"{what} joint angles must be positive (alpha = 0: straight joint)")
+                z = y if self.plant == "length" else float(joint_length(y, PMAParams()))
+                check_initial_length(z, self.plant, PMAParams(), f"{what} the length at {y!r}")
 
     def sample(self, rng: np.random.Generator) -> Scenario:
         mass = self.mass or ((0.5, 1.5) if self.plant == "length" else (0.5, 1.0))
