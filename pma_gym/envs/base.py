@@ -11,7 +11,7 @@ from gymnasium import spaces
 from pma_gym.model.load import angle_to_length_derivatives, joint_angle, joint_angle_rate
 from pma_gym.model.plant import Plant
 from pma_gym.params import PMAParams
-from pma_gym.scenarios import DEFAULT_SCENARIO, Scenario, ScenarioSampler, get_scenario
+from pma_gym.scenarios import DEFAULT_SCENARIO, Scenario, ScenarioSampler, check_initial_length, get_scenario
 
 # Observation scaling: (centre, half-range) of each entry, per plant. Chosen so that the working
 # range and the thesis references land in about [-1, 1]; the Box is [-OBS_BOUND, OBS_BOUND].
@@ -103,15 +103,35 @@ class PMAEnv(gym.Env):
         self._next_change = 0
         self._k = 0
         self._n_steps = int(round(scenario.duration / self.dt))
+        if self._n_steps < 1:
+            raise ValueError(
+                f"dt = {self.dt!r} s is longer than the scenario {scenario.name!r} "
+                f"({scenario.duration!r} s); it must be at most the duration"
+            )
+        self._terminated = False
         if state is None:
             z = scenario.z_init
+            check_initial_length(z, self.plant_kind, self.params, f"scenario {scenario.name!r} z_init")
             p = float(self.plant.equilibrium_pressure(z, self.params))
             state = (p, z, 0.0)
-        p, z, zdot = (float(v) for v in state)
-        if not all(np.isfinite((p, z, zdot))):
-            raise ValueError(f"options['state'] = {state!r} must be three finite numbers (p, z, zdot)")
+        try:
+            p, z, zdot = (float(v) for v in state)
+        except (TypeError, ValueError):
+            raise ValueError(
+                f"options['state'] = {state!r} must be three finite numbers (p [Pa], z [m], zdot [m/s])"
+            ) from None
+        if not (all(np.isfinite((p, z, zdot))) and p > 0):
+            raise ValueError(
+                f"options['state'] = {state!r} must be three finite numbers (p [Pa], z [m], zdot [m/s]) "
+                "with p > 0"
+            )
         if self._out_of_range(z) is not None:
-            raise ValueError(f"options['state'] length z = {z!r} m lies outside the working range")
+            lo = self.params.z_min
+            hi = self.params.z0 if self.plant_kind == "joint" else self.params.z_upper
+            raise ValueError(
+                f"options['state'] length z = {z!r} m lies outside the working range "
+                f"({float(lo):g}, {float(hi):g}) m of the {self.plant_kind} plant"
+            )
         self.state = (p, z, zdot)
         self._u = 0.0
 
@@ -128,6 +148,8 @@ class PMAEnv(gym.Env):
     # ------------------------------------------------------------------ gym API
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
+        if options is not None and not isinstance(options, dict):
+            raise ValueError(f"reset options = {options!r} must be a dict or None")
         options = dict(options or {})
         unknown = sorted(set(options) - {"scenario", "state"})
         if unknown:
@@ -136,7 +158,11 @@ class PMAEnv(gym.Env):
         if "scenario" in options:
             source = get_scenario(options["scenario"], self.plant_kind)
         scenario = source.sample(self.np_random) if isinstance(source, ScenarioSampler) else source
-        self._start(scenario, options.get("state"))
+        try:
+            self._start(scenario, options.get("state"))
+        except ValueError:
+            self.scenario = None  # a failed reset leaves no episode to step
+            raise
         self._apply_schedule(0.0)
         obs, info = self._observe(stuck=bool(self.plant.stuck(*self.state, self.params)))
         if self.render_mode == "human":
@@ -144,7 +170,10 @@ class PMAEnv(gym.Env):
         return obs, info
 
     def step(self, action: Any):
-        a = np.asarray(action, dtype=float).reshape(-1)
+        try:
+            a = np.asarray(action, dtype=float).reshape(-1)
+        except (TypeError, ValueError):
+            a = np.array([np.nan, np.nan])  # reported below
         if a.size != 1 or not np.isfinite(a[0]):
             raise ValueError(
                 f"action {action!r} is not allowed; it must be one finite voltage in "
@@ -152,6 +181,10 @@ class PMAEnv(gym.Env):
             )
         if self.scenario is None:
             raise RuntimeError("call reset() before step()")
+        if self._terminated:  # never continue silently from a state outside the model's validity
+            raise RuntimeError(
+                f"the episode terminated ({self._reason}); call reset() before step()"
+            )
         u = min(max(float(a[0]), -self.u_max), self.u_max)
         u_prev, self._u = self._u, u
         self._apply_schedule(self._k * self.dt)
@@ -167,6 +200,7 @@ class PMAEnv(gym.Env):
         err = info["error"] / self._scale[5]
         reward = -(w_e * err**2 + w_u * (u / self.u_max) ** 2 + w_du * ((u - u_prev) / self.u_max) ** 2)
         terminated = reason is not None
+        self._terminated, self._reason = terminated, reason
         if terminated:
             reward -= self.termination_penalty * (self._n_steps - self._k + 1)
         truncated = not terminated and self._k >= self._n_steps
@@ -188,9 +222,12 @@ class PMAEnv(gym.Env):
         return None
 
     def _termination_reason(self) -> str | None:
+        # a finite length past the working range is the cause even when p or zdot blew up with it
+        if np.isfinite(self.state[1]) and (reason := self._out_of_range(self.state[1])) is not None:
+            return reason
         if not all(np.isfinite(self.state)):
             return "non_finite_state"
-        return self._out_of_range(self.state[1])
+        return None
 
     def output(self, z: float, zdot: float) -> tuple[float, float]:
         """Plant output and its rate: (z, zdot) for the length plant, (alpha, alpha_dot) for the joint."""
