@@ -187,10 +187,10 @@ class PMAEnv(gym.Env):
             )
         u = min(max(float(a[0]), -self.u_max), self.u_max)
         u_prev, self._u = self._u, u
-        self._apply_schedule(self._k * self.dt)
         p, z, zdot = self.plant.step(*self.state, u, self.params, self.dt, self.substeps)
         self.state = (float(p), float(z), float(zdot))
         self._k += 1
+        self._apply_schedule(self._k * self.dt)  # info at t shows the parameters acting from t on
         reason = self._termination_reason()
         stuck = reason is None and bool(self.plant.stuck(*self.state, self.params))
         if stuck:  # the stick phase holds the load: report the velocity as the model holds it
