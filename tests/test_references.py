@@ -1,0 +1,68 @@
+"""References: three derivatives against finite differences; smoothness; bounds."""
+
+import numpy as np
+import pytest
+
+from pma_gym.references import Constant, Sinusoid, SmoothStep, make_reference, random_smooth
+
+
+def finite_differences(ref, t, h=1e-3):
+    y = [ref(t + k * h)[0] for k in (-2, -1, 0, 1, 2)]
+    d1 = (y[3] - y[1]) / (2 * h)
+    d2 = (y[3] - 2 * y[2] + y[1]) / h**2
+    d3 = (y[4] - 2 * y[3] + 2 * y[1] - y[0]) / (2 * h**3)
+    return d1, d2, d3
+
+
+@pytest.mark.parametrize(
+    "ref",
+    [Constant(0.06), Sinusoid(0.06, 0.004, np.pi), Sinusoid(1.1, 0.2, np.pi, 0.3),
+     SmoothStep(0.06, 0.065, t0=0.2, duration=0.5)],
+)
+@pytest.mark.parametrize("t", [0.1, 0.35, 0.45, 0.6])
+def test_derivatives_match_finite_differences(ref, t):
+    _, d1, d2, d3 = ref(t)
+    n1, n2, n3 = finite_differences(ref, t)
+    assert d1 == pytest.approx(n1, rel=1e-4, abs=1e-8)
+    assert d2 == pytest.approx(n2, rel=1e-3, abs=1e-6)
+    assert d3 == pytest.approx(n3, rel=1e-2, abs=1e-4)
+
+
+def test_smooth_step_is_c3_at_both_ends():
+    ref = SmoothStep(1.0, 2.0, t0=1.0, duration=2.0)
+    for t in (1.0, 3.0):
+        before, after = ref(t - 1e-9), ref(t + 1e-9)
+        np.testing.assert_allclose(before, after, atol=1e-6)
+    y, d1, d2, d3 = ref(np.array([0.0, 1.0, 3.0, 4.0]))
+    np.testing.assert_allclose(y, [1, 1, 2, 2])
+    np.testing.assert_allclose([d1, d2, d3], 0.0, atol=1e-12)
+    assert ref(2.0)[0] == pytest.approx(1.5)  # symmetric about the midpoint
+
+
+def test_references_broadcast_over_batches():
+    ref = Sinusoid(np.array([0.06, 0.065]), 0.002)
+    y, *_ = ref(np.array([0.0, 0.5]))
+    np.testing.assert_allclose(y, [0.06, 0.065 + 0.002])
+
+
+@pytest.mark.parametrize("seed", range(20))
+def test_random_smooth_stays_within_its_range(seed):
+    rng = np.random.default_rng(seed)
+    ref = random_smooth(rng, 0.8, 1.3, 9.0)
+    y = ref(np.linspace(0, 9, 9001))[0]
+    assert y.min() >= 0.8 - 1e-12 and y.max() <= 1.3 + 1e-12
+    lo, hi = ref.bounds()
+    assert 0.8 <= lo <= hi <= 1.3
+
+
+def test_random_smooth_depends_on_the_seed():
+    a = random_smooth(np.random.default_rng(1), 0.8, 1.3, 9.0)
+    b = random_smooth(np.random.default_rng(2), 0.8, 1.3, 9.0)
+    t = np.linspace(0, 9, 50)
+    assert not np.allclose(a(t)[0], b(t)[0])
+
+
+def test_make_reference_by_name():
+    assert make_reference("constant", value=0.06)(0.0)[0] == 0.06
+    with pytest.raises(ValueError, match=r"unknown reference 'square'.*constant"):
+        make_reference("square")
