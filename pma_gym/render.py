@@ -33,32 +33,32 @@ class Renderer:
         ax.clear()
         ax.set_axis_off()
         ax.set_aspect("equal")
-        # muscle diameter from the fibre geometry: D = sqrt(h^2 - z^2)/pi (one turn), drawn x3
-        width = 3 * np.sqrt(max(par.h**2 - z**2, 0.0)) / np.pi
+        # muscle diameter from its volume (4.8): V = pi/4 D^2 z  ->  D = f*sqrt(1 - z^2/h^2)
+        diameter = float(par.f * np.sqrt(max(1.0 - z**2 / par.h**2, 0.0)))
         fill = float(np.clip((p - par.p0) / (par.ps - par.p0), 0, 1))
-        colour = (0.9, 0.4 * (1 - fill) + 0.2, 0.2)
+        colour = (0.9, 0.6 - 0.4 * fill, 0.2)
+        ref = env.reference(env._k * env.dt)[0][0]
         if self.kind == "length":
-            ax.set_xlim(-0.06, 0.06)
-            ax.set_ylim(-0.12, 0.01)
-            ax.fill_between([-0.05, 0.05], 0, 0.008, color="0.3")
-            ax.add_patch(_ellipse((0, -z / 2), width, z, colour))
-            ax.add_patch(_rect((-0.015, -z - 0.02), 0.03, 0.02, "0.2"))
-            ref = env.reference(env._k * env.dt)[0][0]
-            ax.plot([-0.04, 0.04], [-ref, -ref], "b--", lw=1)
+            ax.set_xlim(-0.05, 0.05)
+            ax.set_ylim(-0.095, 0.005)
+            ax.fill_between([-0.03, 0.03], 0, 0.004, color="0.3")
+            ax.add_patch(_muscle((0, 0), (0, -z), diameter, colour))
+            ax.add_patch(_rect((-0.012, -z - 0.016), 0.024, 0.016, "0.2"))
+            ax.plot([-0.025, 0.025], [-ref, -ref], "b--", lw=1)
         else:
             alpha = float(np.nan_to_num(env.output(min(z, par.z0), 0.0)[0]))
             L = par.L
-            ax.set_xlim(-0.02, 0.12)
-            ax.set_ylim(-0.02, 0.12)
-            ax.plot([0, L], [0, 0], color="0.3", lw=6)
+            ax.set_xlim(-0.015, 0.115)
+            ax.set_ylim(-0.015, 0.115)
+            ax.plot([0, L], [0, 0], color="0.3", lw=6, solid_capstyle="round")
             tip = (L * np.cos(alpha), L * np.sin(alpha))
-            ax.plot([0, tip[0]], [0, tip[1]], color="0.2", lw=6)
-            a, b = np.array([L / 2, 0.0]), np.array([L / 2 * np.cos(alpha), L / 2 * np.sin(alpha)])
-            ax.plot(*zip(a, b, strict=False), color=colour, lw=2 + 400 * width)
-            ax.plot([tip[0]], [tip[1]], "s", color="0.1", ms=12)
-            ref = env.reference(env._k * env.dt)[0][0]
+            ax.plot([0, tip[0]], [0, tip[1]], color="0.2", lw=6, solid_capstyle="round")
+            # drawn between the link midpoints; its drawn length is schematic, not z
+            a, b = (L / 2, 0.0), (L / 2 * np.cos(alpha), L / 2 * np.sin(alpha))
+            ax.add_patch(_muscle(a, b, diameter, colour))
+            ax.plot([tip[0]], [tip[1]], "s", color="0.1", ms=14)
             ax.plot([0, L * np.cos(ref)], [0, L * np.sin(ref)], "b--", lw=1)
-        ax.text(0.02, 0.95, f"t = {env._k * env.dt:5.2f} s  p = {p / 1e5:4.2f} bar",
+        ax.text(0.02, 0.03, f"t = {env._k * env.dt:5.2f} s  p = {p / 1e5:4.2f} bar",
                 transform=ax.transAxes, fontsize=9)
         self.fig.canvas.draw()
         if self.mode == "human":
@@ -73,10 +73,14 @@ class Renderer:
             plt.close(self.fig)
 
 
-def _ellipse(centre: tuple, width: float, height: float, colour: Any):
+def _muscle(a: tuple, b: tuple, diameter: float, colour: Any):
+    """An ellipse from point a to point b, ``diameter`` wide: the inflated braided sleeve."""
     from matplotlib.patches import Ellipse
 
-    return Ellipse(centre, width, height, color=colour)
+    (xa, ya), (xb, yb) = a, b
+    length = float(np.hypot(xb - xa, yb - ya))
+    angle = float(np.degrees(np.arctan2(yb - ya, xb - xa)))
+    return Ellipse(((xa + xb) / 2, (ya + yb) / 2), length, diameter, angle=angle, color=colour)
 
 
 def _rect(corner: tuple, w: float, h: float, colour: Any):
