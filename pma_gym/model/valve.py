@@ -32,7 +32,8 @@ def _orifice_flow_density(r: Any, params: PMAParams) -> Any:
     eta, rt = params.eta, params.R * params.T
     b = (2 / (eta + 1)) ** (eta / (eta - 1))
     rc = np.clip(r, b, 1.0)  # the subsonic branch evaluated at the choking ratio is the choked value
-    return np.sqrt(2 * eta / (rt * (eta - 1)) * (rc ** (2 / eta) - rc ** ((eta + 1) / eta)))
+    # r^(2/eta) >= r^((eta+1)/eta) on [b, 1]; the floor only guards rounding next to r = 1
+    return np.sqrt(np.maximum(2 * eta / (rt * (eta - 1)) * (rc ** (2 / eta) - rc ** ((eta + 1) / eta)), 0.0))
 
 
 def physical_mass_flow(u: Any, p: Any, params: PMAParams) -> Any:
@@ -48,6 +49,30 @@ def physical_mass_flow(u: Any, p: Any, params: PMAParams) -> Any:
     p_down = np.minimum(p_side, p)
     direction = np.where(p_side >= p, 1.0, -1.0)  # + into the muscle
     return direction * area * p_up * _orifice_flow_density(p_down / p_up, params)
+
+
+def physical_valve_voltage(mdot: Any, p: Any, params: PMAParams) -> Any:
+    """Voltage that makes the physical valve (SPEC 4) deliver mass flow ``mdot`` at pressure p, V.
+
+    The inverse of ``physical_mass_flow`` on each side of zero, where the map is monotone in U:
+    charging (mdot > 0) U = mdot / (c*ps*psi(p/ps)); exhausting (mdot < 0)
+    U = mdot / (c*p*psi(p0/p)) < 0, psi the orifice flow density of SPEC 4. Where no voltage
+    can give a flow of that sign (mdot > 0 with p >= ps, mdot < 0 with p <= p0) the answer is
+    0 V: any other voltage would only move gas the wrong way (back into the supply, or in from
+    the ambient). Near those pressures U grows without bound (callers clip); never inf or NaN.
+    """
+    mdot, p = np.asarray(mdot, dtype=float), np.asarray(p, dtype=float)
+    charging = mdot > 0
+    p_safe = np.maximum(p, 1.0)  # Pa; below p0 only the (choked) charging side is used
+    gain_in = params.c * params.ps * _orifice_flow_density(p_safe / params.ps, params)
+    gain_out = params.c * p_safe * _orifice_flow_density(params.p0 / p_safe, params)
+    gain_in = np.where(p < params.ps, gain_in, 0.0)
+    gain_out = np.where(p > params.p0, gain_out, 0.0)
+    gain = np.where(charging, gain_in, gain_out)
+    # the smallest positive gain keeps the quotient finite: |U| <= |mdot| / 1e-300
+    with np.errstate(over="ignore"):
+        u = np.where(gain > 0, mdot / np.maximum(gain, 1e-300), 0.0)
+    return np.clip(u, -np.finfo(float).max, np.finfo(float).max)
 
 
 VALVES: dict[str, Callable[[Any, Any, PMAParams], Any]] = {
