@@ -1,0 +1,128 @@
+"""A PID baseline: what a practitioner would try first (cascaded pressure / position loop).
+
+The valve voltage sets the mass flow, i.e. roughly the pressure *rate*, and the open loop is
+unstable (SPEC 1.6), so a single PID from length error to voltage is hard to tune. The usual
+pneumatic layout is a cascade, implemented here:
+
+* outer PID on the length error e = z - z_d (length units, also for the joint: the env gives the
+  reference mapped to length in ``info["ref"]``) commands a pressure
+  ``p_cmd = p_ff(z_d) + Kp*e + Ki*int(e) + Kd*(z' - z_d')``, with the feed-forward
+  ``p_ff`` the static equilibrium pressure at the desired length (thesis 4.48) of the nominal
+  plant, computed with ``pma_gym.model.plant.equilibrium_pressure``;
+* inner P loop on pressure: ``U = Kp_p*(p_cmd - p)``, saturated to ±u_max.
+
+The derivative uses the measured rate ``info["zdot"]`` (no numerical differentiation). The
+integrator is frozen while the output saturates in the direction that would grow it
+(conditional integration anti-windup).
+
+Gains (``DEFAULT_GAINS``) were chosen on the nominal plant with no parameter steps: length
+plant ms = 1.0 kg (Table 4.1), joint ms = 0.75 kg (the thesis joint mass), Karnopp friction,
+thesis valve, start at rest at 0.065 m with set point 0.060 m (length) / 0.9 rad (joint), 1 ms
+steps. A first grid (Kp 5e6 ... 5e7) showed that the unstable open loop (and, for the joint,
+the positive slope dFext/dz) needs Kp of order 1e7 ... 1e8 Pa/m. The final grid, Kp_p in
+{5e-5, 1e-4, 2e-4} V/Pa, Kp in {2e7, 5e7, 1e8} Pa/m, Kd/Kp in {0.02, 0.05} s, Ki/Kp in
+{0, 5, 20} 1/s, was scored by the RMS output error over t in [0.5, 3] s (+1 for leaving the
+working range), summed over the nominal mass and the other mass of the thesis experiments
+(1.5 kg length, 0.5 kg joint: there the feed-forward misses and only the integral removes the
+offset, so Ki = 0 does not win by default); the best point of each plant is ``DEFAULT_GAINS``.
+Rerun: ``python benchmarks/tune_pid.py``.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from pma_gym.model.load import LOADS
+from pma_gym.model.plant import equilibrium_pressure
+from pma_gym.params import PMAParams
+
+#: plant -> (Kp [Pa/m], Ki [Pa/(m s)], Kd [Pa s/m], Kp_p [V/Pa]); see the module docstring
+DEFAULT_GAINS: dict[str, tuple[float, float, float, float]] = {
+    "length": (2e7, 1e8, 1e6, 2e-4),
+    "joint": (5e7, 2.5e8, 1e6, 1e-4),
+}
+#: nominal parameters the gains were tuned on (and the feed-forward uses by default)
+NOMINAL = {"length": PMAParams(ms=1.0), "joint": PMAParams(ms=0.75)}
+_LOAD = {"length": "vertical", "joint": "joint"}
+
+
+class PID:
+    """Cascaded PID position / P pressure controller on the policy protocol.
+
+    Args:
+        plant: ``"length"`` or ``"joint"``; ``reset(env)`` takes the env's kind.
+        gains: ``(Kp, Ki, Kd, Kp_p)``; default ``DEFAULT_GAINS[plant]``.
+        params: nominal parameters for the feed-forward pressure (default ``NOMINAL[plant]``);
+            the PID never reads ``info["params"]``.
+        feedforward: add the equilibrium pressure of the desired length (default True).
+        u_max: output saturation [V]; ``reset(env)`` takes the env's.
+        dt: integration step of the integral term [s]; ``reset(env)`` takes the env's ``dt``.
+        control_period: period the policy acts at [s]; ``None``: every env step.
+    """
+
+    def __init__(
+        self,
+        plant: str = "joint",
+        gains: tuple[float, float, float, float] | None = None,
+        params: PMAParams | None = None,
+        feedforward: bool = True,
+        u_max: float = 5.0,
+        dt: float = 1e-3,
+        control_period: float | None = None,
+    ) -> None:
+        if plant not in _LOAD:
+            raise ValueError(f"plant = {plant!r} is not allowed; valid values are {list(_LOAD)}")
+        if gains is not None and (len(gains) != 4 or not all(np.isfinite(g) and g >= 0 for g in gains)):
+            raise ValueError(f"gains = {gains!r} must be four finite numbers >= 0 (Kp, Ki, Kd, Kp_p)")
+        if params is not None and not isinstance(params, PMAParams):
+            raise ValueError(f"params must be a PMAParams or None, got {params!r}")
+        self.plant = plant
+        self._gains_arg, self._params_arg = gains, params
+        self.feedforward = bool(feedforward)
+        self.u_max = float(u_max)
+        self.dt = float(dt)
+        self.control_period = control_period
+        self._integral = 0.0
+        self._t_last: float | None = None
+
+    @property
+    def gains(self) -> tuple[float, float, float, float]:
+        return self._gains_arg or DEFAULT_GAINS[self.plant]
+
+    @property
+    def params(self) -> PMAParams:
+        return self._params_arg or NOMINAL[self.plant]
+
+    def reset(self, env: Any = None) -> None:
+        """Clear the integrator; with an env, adopt its plant kind, ``u_max`` and step."""
+        self._integral, self._t_last = 0.0, None
+        if env is None:
+            return
+        env = getattr(env, "unwrapped", env)
+        kind = getattr(env, "plant_kind", None)
+        if kind is not None:
+            if kind not in _LOAD:
+                raise ValueError(f"env.plant_kind = {kind!r}; valid values are {list(_LOAD)}")
+            self.plant = kind
+        if getattr(env, "u_max", None) is not None:
+            self.u_max = float(env.u_max)
+        if getattr(env, "dt", None) is not None:
+            self.dt = float(self.control_period or env.dt)
+
+    def act(self, obs: np.ndarray, info: dict) -> np.ndarray:
+        kp, ki, kd, kpp = self.gains
+        zd, zd1 = float(info["ref"][0]), float(info["ref"][1])
+        e = float(info["z"]) - zd
+        edot = float(info["zdot"]) - zd1
+        p_ff = 0.0
+        if self.feedforward:
+            par = self.params
+            p_ff = float(equilibrium_pressure(zd, LOADS[_LOAD[self.plant]](zd, par), par))
+        p_cmd = p_ff + kp * e + ki * self._integral + kd * edot
+        u_raw = kpp * (p_cmd - float(info["p"]))
+        u = min(max(u_raw, -self.u_max), self.u_max)
+        if u == u_raw or (u_raw > 0) != (e > 0):  # conditional integration (anti-windup)
+            self._integral += e * self.dt
+        return np.array([u], dtype=np.float32)

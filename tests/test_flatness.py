@@ -1,0 +1,201 @@
+"""The flatness controller: the inverse is exact, and the thesis experiments behave as reported.
+
+Closed-loop checks use the bounds of issue 3 ("What must hold"), taken from the thesis' own
+statements (SPEC section 3). Each 9 s run is simulated once per module and shared.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from functools import cache
+
+import numpy as np
+import pytest
+
+from baselines import FlatnessController, flatness_voltage, gains_from_poles
+from baselines.flatness import model_acceleration, required_mass_flow, voltage_for_mass_flow
+from pma_gym.envs import PMAJointEnv, PMALengthEnv
+from pma_gym.metrics import summarize
+from pma_gym.model.plant import Plant
+from pma_gym.params import PMAParams
+from pma_gym.references import Constant
+from pma_gym.rollout import Trajectory, rollout
+from pma_gym.scenarios import LENGTH_SINE, THESIS_SCENARIOS, Scenario
+
+# ------------------------------------------------------------------ pure functions
+
+
+def test_gains_from_poles_table_5_1():
+    assert gains_from_poles((-25, -25, -25)) == (15625.0, 1875.0, 75.0)
+    # (s+1)(s+2)(s+3) = s^3 + 6 s^2 + 11 s + 6
+    assert gains_from_poles((-1, -2, -3)) == (6.0, 11.0, 6.0)
+    # (s+2)(s^2 + 2 s + 2) = s^3 + 4 s^2 + 6 s + 4
+    assert gains_from_poles((-2, -1 + 1j, -1 - 1j)) == pytest.approx((4.0, 6.0, 4.0))
+    with pytest.raises(ValueError, match="negative real part"):
+        gains_from_poles((-1, -2, 3))
+    with pytest.raises(ValueError, match="conjugate"):
+        gains_from_poles((-1, -1 + 1j, -2 - 1j))
+    with pytest.raises(ValueError, match="three"):
+        gains_from_poles((-1, -2))
+
+
+@pytest.mark.parametrize("load", ["vertical", "joint"])
+def test_third_derivative_equals_nu(load):
+    """Applying U makes the plant's z''' (finite difference along its own flow) equal nu."""
+    par = PMAParams(ms=0.75)
+    plant = Plant(load=load, friction="viscous")
+    p, z, zdot = 2.6e5, 0.066, 0.003
+    zddot = float(plant.acceleration(p, z, zdot, par))
+    ref = (0.064, 0.002, -0.01, 0.3)
+    gains = gains_from_poles((-25, -25, -25))
+    u = float(flatness_voltage(p, z, zdot, zddot, ref, par, gains, load))
+    nu = ref[3] + gains[2] * (ref[2] - zddot) + gains[1] * (ref[1] - zdot) + gains[0] * (ref[0] - z)
+    d = plant.derivative(p, z, zdot, u, par)
+    h = 1e-7
+    acc = [float(plant.acceleration(p + s * h * d[0], z + s * h * d[1], zdot + s * h * d[2], par))
+           for s in (1, -1)]
+    assert (acc[0] - acc[1]) / (2 * h) == pytest.approx(nu, rel=1e-5)
+
+
+def test_batch_matches_scalar_calls_and_never_nan():
+    base = PMAParams()
+    ms = np.array([0.5, 1.0, 1.5])
+    par = base.with_changes(ms=ms)
+    p = np.array([1.5e5, base.ps, 2.5e5])  # the middle one sits at the supply: valve gain 0
+    z = np.array([0.060, 0.065, 0.070])
+    zdot = np.array([0.0, 1e-3, -2e-3])
+    zddot = np.array([0.0, 0.05, -0.1])
+    ref = (np.full(3, 0.06), np.zeros(3), np.zeros(3), np.zeros(3))
+    u = flatness_voltage(p, z, zdot, zddot, ref, par, load="vertical", u_max=5.0)
+    assert u.shape == (3,) and np.all(np.isfinite(u)) and np.all(np.abs(u) <= 5.0)
+    assert abs(u[1]) == 5.0  # saturated where B(ps) = 0
+    for i in (0, 2):
+        ui = flatness_voltage(p[i], z[i], zdot[i], zddot[i], tuple(r[i] for r in ref),
+                              base.with_changes(ms=float(ms[i])), u_max=5.0)
+        assert float(ui) == pytest.approx(u[i], rel=1e-12)
+
+
+def test_mass_flow_inverse_of_thesis_valve():
+    from pma_gym.model.valve import thesis_mass_flow
+
+    par = PMAParams()
+    for p in (0.9e5, 2.0e5, 3.5e5):  # below ambient, normal, above the supply (B < 0)
+        u = float(voltage_for_mass_flow(1e-5, p, par))
+        assert float(thesis_mass_flow(u, p, par)) == pytest.approx(1e-5, rel=1e-12)
+
+
+def test_bad_arguments_raise():
+    with pytest.raises(ValueError, match="ideal"):
+        voltage_for_mass_flow(1e-5, 2e5, PMAParams(), valve="ideal")
+    with pytest.raises(ValueError, match="knowledge"):
+        FlatnessController(knowledge="psychic")
+    with pytest.raises(ValueError, match="acceleration"):
+        FlatnessController(acceleration="guess")
+    with pytest.raises(ValueError, match="plant"):
+        FlatnessController(plant="arm")
+    with pytest.raises(ValueError, match="load"):
+        required_mass_flow(0.0, 2e5, 0.06, 0.0, 0.0, PMAParams(), load="spring")
+
+
+def test_model_acceleration_is_the_slip_model():
+    par = PMAParams()
+    plant = Plant(load="vertical", friction="viscous")
+    args = (2.0e5, 0.062, 0.004)
+    assert float(model_acceleration(*args, par)) == pytest.approx(float(plant.acceleration(*args, par)))
+
+
+def test_action_is_float32_and_saturated():
+    env = PMALengthEnv(scenario="thesis-2", u_max=0.1)
+    obs, info = env.reset()
+    c = FlatnessController(plant="joint")
+    c.reset(env)
+    assert c.plant == "length" and c.u_max == 0.1
+    a = c.act(obs, info)
+    assert a.dtype == np.float32 and a.shape == (1,) and abs(a[0]) <= np.float32(0.1)
+
+
+# ------------------------------------------------------------------ closed loop
+
+
+@cache
+def run(name: str, reference=None, schedule=None, **kw) -> Trajectory:
+    scen = THESIS_SCENARIOS[name]
+    if reference is not None:
+        scen = dataclasses.replace(scen, reference=reference)
+    if schedule is not None:
+        scen = dataclasses.replace(scen, schedule=schedule)
+    env = (PMALengthEnv if scen.plant == "length" else PMAJointEnv)(scenario=scen)
+    return rollout(env, FlatnessController(plant=scen.plant, **kw))
+
+
+def test_exact_inverse_error_decays_at_the_pole_rate():
+    """Viscous plant, oracle: e''' + K2 e'' + K1 e' + K0 e = 0, so with a triple pole at -25
+    e(t) = (A + B t + C t^2) exp(-25 t) from e(0), e'(0), e''(0) (start at rest, zddot = 0)."""
+    scen = Scenario("inverse", "length", LENGTH_SINE, 0.8, {"ms": 1.0}, (), 0.065, "viscous")
+    tr = rollout(PMALengthEnv(scenario=scen), FlatnessController(plant="length"))
+    yd, yd1, yd2, _ = LENGTH_SINE(0.0)
+    lam = -25.0
+    e0, e1, e2 = 0.065 - yd, 0.0 - yd1, 0.0 - yd2
+    a = e0
+    b = e1 - lam * a
+    c = (e2 - 2 * lam * b - lam**2 * a) / 2
+    pred = (a + b * tr.t + c * tr.t**2) * np.exp(lam * tr.t)
+    assert not tr.terminated
+    assert np.max(np.abs(tr.error - pred)) < 0.005 * abs(e0)  # U is held over each 1 ms step
+    assert np.max(np.abs(tr.error[tr.t >= 0.7])) < 1e-6  # predicted 2e-8, + the ZOH residual
+
+
+def test_exp2_length_karnopp_mass_steps():
+    s = summarize(run("thesis-2"), band=1e-4, hold=0.1)
+    assert 0.2 <= s["onset_time"] <= 0.4  # thesis: set point reached after 0.3 s
+    assert 1.7e-3 <= -s["peak_error_1"] <= 2.6e-3  # shortens about 2 mm at the load reduction
+    assert 1.2e-3 <= s["peak_error_2"] <= 1.7e-3  # elongates 1.3-1.6 mm at the raise
+    assert s["recovery_time_1"] < 0.5 and s["recovery_time_2"] < 0.5
+    assert not s["terminated"]
+
+
+def test_exp4_viscous_error_below_1e6():
+    s = summarize(run("thesis-4"), band=1e-6, hold=0.2)
+    assert s["onset_time"] < 3.0
+    assert s["recovery_time_1"] < 3.0 and s["recovery_time_2"] < 3.0
+    assert s["settled_max_error"] < 1e-6
+    assert s["stick_fraction"] == 0.0
+
+
+def test_exp6_joint_mass_steps():
+    s = summarize(run("thesis-6"), band=0.01, hold=0.1)
+    assert 0.15 <= s["onset_time"] <= 0.35  # thesis: 0.25 s
+    assert abs(s["peak_error_1"]) > abs(s["peak_error_2"])
+    for k in (1, 2):
+        assert 0.05 <= abs(s[f"peak_error_{k}"]) <= 0.2
+        assert s[f"recovery_time_{k}"] < 0.5
+
+
+@pytest.mark.parametrize("name,larger_u", [("thesis-8", True), ("thesis-9", False)])
+def test_exp8_9_supply_pressure_steps(name, larger_u):
+    tr = run(name)
+    nominal = run(name, schedule=())
+    assert np.max(np.abs(tr.y - nominal.y)) < 5e-3  # angle essentially unchanged (rad)
+    s, s0 = summarize(tr, band=0.01), summarize(nominal, band=0.01, step_times=[3.0, 6.0])
+    ratio = s["mean_abs_u_seg_1"] / s0["mean_abs_u_seg_1"]  # during [3, 6) s
+    assert (ratio > 1.2) if larger_u else (ratio < 0.8)
+    for k in (0, 2):  # before and after: the same supply
+        assert s[f"mean_abs_u_seg_{k}"] == pytest.approx(s0[f"mean_abs_u_seg_{k}"], rel=0.2)
+
+
+def test_exp13_high_velocity_threshold_chatters():
+    s12, s13 = summarize(run("thesis-12"), band=0.01), summarize(run("thesis-13"), band=0.01)
+    assert s13["total_variation_u"] > 1.5 * s12["total_variation_u"]
+    assert s13["rms_error"] > s12["rms_error"]
+
+
+def test_model_acceleration_locks_in_stick_at_1_rad():
+    """SPEC 2: with the slip-model acceleration the joint at 1.0 rad sticks with a standing error."""
+    model = run("thesis-6", reference=Constant(1.0), acceleration="model")
+    measured = run("thesis-6", reference=Constant(1.0), acceleration="measured")
+    m = (model.t >= 1.0) & (model.t < 3.0)
+    assert np.min(np.abs(model.error[m])) > 0.03
+    assert np.mean(model.stick[m]) > 0.95
+    assert np.max(np.abs(measured.error[m])) < 0.01
+    assert math.isfinite(summarize(measured, band=0.01)["onset_time"])
