@@ -1,0 +1,50 @@
+"""``pma-gym train``: train an SB3 agent on a PMA env (``train.train.run_training``)."""
+
+from __future__ import annotations
+
+import argparse
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    from train.config import ALGOS, ENV_IDS
+
+    p = subparsers.add_parser(
+        "train", help="train an SB3 agent (PPO, SAC, TD3) on domain-randomised episodes",
+        description="Train an SB3 agent with the YAML hyperparameters of train/hyperparams/ALGO.yml "
+                    "and save model, normalisation statistics and config to --out.",
+    )
+    p.add_argument("--algo", required=True, choices=ALGOS)
+    p.add_argument("--env", default="pma_gym/PMAJoint-v0", choices=ENV_IDS)
+    p.add_argument("--timesteps", type=int, default=None, help="budget (default: the YAML n_timesteps)")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--out", required=True, help="output folder")
+    p.add_argument("--residual", action="store_true",
+                   help="learn a correction added to the nominal flatness controller's voltage")
+    p.add_argument("--control-period", type=float, default=None, help="agent step [s] (YAML default 0.01)")
+    p.add_argument("--n-envs", type=int, default=None)
+    p.add_argument("--hp", nargs="*", default=[], metavar="KEY=VALUE", help="override hyperparameters")
+    p.add_argument("--tensorboard", action="store_true", help="write TensorBoard logs to OUT/tb")
+    p.add_argument("--threads", type=int, default=1, help="torch.set_num_threads (1 measured best)")
+    p.add_argument("--vec-env", default="dummy", choices=("dummy", "batched"),
+                   help="SB3 DummyVecEnv over single envs, or issue 5's batched vector env")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--verbose", type=int, default=0)
+    p.add_argument("--max-minutes", type=float, default=None, help="stop after this much wall time")
+    p.set_defaults(func=_run)
+
+
+def _run(args: argparse.Namespace) -> int:
+    from train.config import parse_overrides
+    from train.train import run_training
+
+    if args.timesteps is not None and args.timesteps <= 0:
+        raise ValueError(f"--timesteps = {args.timesteps} is not allowed; it must be a positive integer")
+    out = run_training(
+        args.algo, args.env, args.out, timesteps=args.timesteps, seed=args.seed, residual=args.residual,
+        control_period=args.control_period, n_envs=args.n_envs, overrides=parse_overrides(args.hp),
+        tensorboard=args.tensorboard, threads=args.threads, progress_bar=not args.no_progress,
+        vec_env=args.vec_env, verbose=args.verbose,
+        max_wall_s=None if args.max_minutes is None else 60.0 * args.max_minutes,
+    )
+    print(f"saved to {out}")
+    return 0

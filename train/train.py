@@ -1,0 +1,167 @@
+"""Train one SB3 agent on a PMA env and save everything ``pma-gym benchmark`` needs (issue 4).
+
+Output folder ``out``:
+
+* ``model.zip``: the final model; ``best_model.zip``: the best on the held-out evaluation set;
+* ``vecnormalize.pkl`` / ``vecnormalize_best.pkl``: observation (and reward) statistics of both;
+* ``config.yml``: algorithm, env id, resolved hyperparameters, seed, git revision, wall time;
+* ``evaluations.npz``: the evaluation callback's log; ``checkpoints/`` and ``tb/`` (not committed).
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import time
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from train.config import build_algo_kwargs, load_hyperparams, split
+from train.scenarios import FixedScenarioSet, eval_scenarios, make_sampler
+
+PLANT_OF = {"pma_gym/PMAJoint-v0": "joint", "pma_gym/PMALength-v0": "length"}
+
+
+def git_revision() -> str:
+    """The repository's commit (with ``-dirty`` when the tree has changes), or ``unknown``."""
+    root = Path(__file__).resolve().parent.parent
+    try:
+        rev = subprocess.run(["git", "rev-parse", "HEAD"], cwd=root, capture_output=True, text=True,
+                             check=True).stdout.strip()
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=root,
+                               capture_output=True, text=True, check=True).stdout.strip()
+        return rev + ("-dirty" if dirty else "")
+    except (OSError, subprocess.CalledProcessError):
+        return "unknown"
+
+
+def env_factory(env_id: str, pipe: dict, scenario: Any):
+    """A zero-argument constructor of one agent env (``train.wrappers.make_env``)."""
+    from train.wrappers import make_env
+
+    def make():
+        return make_env(env_id, scenario, pipe.get("control_period", 0.01), pipe.get("residual"),
+                        pipe.get("env_kwargs"))
+
+    return make
+
+
+def build_vec_env(env_id: str, pipe: dict, n_envs: int, seed: int, scenario: Any, vec_env: str = "dummy"):
+    """SB3 VecEnv of ``n_envs`` agent envs with Monitor; ``vec_env``: "dummy" (or "batched")."""
+    from stable_baselines3.common.env_util import make_vec_env
+
+    if vec_env == "batched":
+        try:
+            from pma_gym.envs.sb3 import make_sb3_vec_env  # issue 5's batched adapter
+        except ImportError as exc:
+            raise ValueError(f"vec_env = 'batched' needs pma_gym.envs.sb3 ({exc}); use 'dummy'") from exc
+        return make_sb3_vec_env(env_id=env_id, n_envs=n_envs, seed=seed, scenario=scenario,
+                                control_period=pipe.get("control_period", 0.01),
+                                env_kwargs=pipe.get("env_kwargs"))
+    if vec_env != "dummy":
+        raise ValueError(f"vec_env = {vec_env!r} is not allowed; valid values are ['dummy', 'batched']")
+    return make_vec_env(env_factory(env_id, pipe, scenario), n_envs=n_envs, seed=seed)
+
+
+def run_training(
+    algo: str,
+    env_id: str,
+    out: str | Path,
+    timesteps: int | None = None,
+    seed: int = 0,
+    residual: bool = False,
+    control_period: float | None = None,
+    n_envs: int | None = None,
+    overrides: dict[str, Any] | None = None,
+    tensorboard: bool = False,
+    threads: int = 1,
+    progress_bar: bool = True,
+    vec_env: str = "dummy",
+    verbose: int = 0,
+    max_wall_s: float | None = None,
+) -> Path:
+    """Train ``algo`` on ``env_id`` with the YAML hyperparameters and save to ``out``; returns ``out``.
+
+    ``max_wall_s`` stops the training early once that much wall time has passed (the budget then
+    ends at ``timesteps_done`` in ``config.yml``).
+    """
+    import torch
+    from stable_baselines3 import PPO, SAC, TD3
+    from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback, EvalCallback
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    torch.set_num_threads(int(threads))
+    over = dict(overrides or {})
+    if control_period is not None:
+        over["control_period"] = float(control_period)
+    if n_envs is not None:
+        over["n_envs"] = int(n_envs)
+    if timesteps is not None:
+        over["n_timesteps"] = int(timesteps)
+    hp = load_hyperparams(algo, env_id, over, residual=residual)
+    pipe, algo_kw = split(hp)
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    plant = PLANT_OF[env_id]
+    sampler = make_sampler(plant, pipe.get("scenario"))
+    n_envs = int(pipe.get("n_envs", 1))
+
+    venv = build_vec_env(env_id, pipe, n_envs, seed, sampler, vec_env)
+    held_out = FixedScenarioSet(eval_scenarios(sampler, int(pipe.get("eval_episodes", 8)),
+                                               int(pipe.get("eval_seed", 12345))))
+    from stable_baselines3.common.env_util import make_vec_env
+
+    eval_env = make_vec_env(env_factory(env_id, pipe, held_out), n_envs=1, seed=seed + 10_000)
+    norm = pipe.get("normalize")
+    if norm:
+        norm = dict(norm) if isinstance(norm, dict) else {}
+        gamma = algo_kw.get("gamma", 0.99)
+        venv = VecNormalize(venv, gamma=gamma, **norm)
+        eval_env = VecNormalize(eval_env, gamma=gamma, training=False, norm_obs=norm.get("norm_obs", True),
+                                norm_reward=False)
+
+    cls = {"ppo": PPO, "sac": SAC, "td3": TD3}[algo]
+    kwargs = build_algo_kwargs(algo_kw, venv.action_space.shape[0], pipe)
+    model = cls(pipe.get("policy", "MlpPolicy"), venv, seed=seed, verbose=verbose, device="cpu",
+                tensorboard_log=str(out / "tb") if tensorboard else None, **kwargs)
+
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    class _SaveNorm(BaseCallback):  # EvalCallback's callback_on_new_best: keep the best model's stats
+        def _on_step(self) -> bool:
+            if isinstance(venv, VecNormalize):
+                venv.save(str(out / "vecnormalize_best.pkl"))
+            return True
+
+    class _WallClock(BaseCallback):  # stop at the wall-time budget
+        def _on_step(self) -> bool:
+            return max_wall_s is None or time.time() - t0 < max_wall_s
+
+    freq = max(1, int(pipe.get("eval_freq", 10_000)) // n_envs)
+    eval_cb = EvalCallback(eval_env, callback_on_new_best=_SaveNorm(), n_eval_episodes=len(held_out.scenarios),
+                           eval_freq=freq, log_path=str(out), best_model_save_path=str(out),
+                           deterministic=True, verbose=0)
+    ckpt = CheckpointCallback(max(1, int(pipe.get("checkpoint_freq", 50_000)) // n_envs),
+                              str(out / "checkpoints"), name_prefix=algo,
+                              save_vecnormalize=bool(norm))
+    config = {
+        "algo": algo, "env_id": env_id, "seed": int(seed), "residual": bool(residual),
+        "hyperparams": hp, "git_revision": git_revision(), "torch_threads": int(threads),
+        "vec_env": vec_env, "plant": plant, "max_wall_s": max_wall_s,
+    }
+    (out / "config.yml").write_text(yaml.safe_dump(config, sort_keys=False))
+    t0 = time.time()
+    model.learn(total_timesteps=int(pipe["n_timesteps"]), callback=CallbackList([eval_cb, ckpt, _WallClock()]),
+                progress_bar=progress_bar)
+    wall = time.time() - t0
+    model.save(str(out / "model.zip"))
+    if isinstance(venv, VecNormalize):
+        venv.save(str(out / "vecnormalize.pkl"))
+    config.update(wall_time_s=round(wall, 1), timesteps_done=int(model.num_timesteps),
+                  best_mean_reward=float(eval_cb.best_mean_reward), cpu_count=os.cpu_count())
+    (out / "config.yml").write_text(yaml.safe_dump(config, sort_keys=False))
+    venv.close()
+    eval_env.close()
+    return out
