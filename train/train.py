@@ -25,7 +25,10 @@ PLANT_OF = {"pma_gym/PMAJoint-v0": "joint", "pma_gym/PMALength-v0": "length"}
 
 
 def git_revision() -> str:
-    """The repository's commit (with ``-dirty`` when the tree has changes), or ``unknown``."""
+    """The repository's commit (``-dirty`` with uncommitted changes); ``$PMA_GYM_GIT_REVISION`` if
+    set (training from an exported snapshot of a commit), else ``unknown`` outside git."""
+    if os.environ.get("PMA_GYM_GIT_REVISION"):
+        return os.environ["PMA_GYM_GIT_REVISION"]
     root = Path(__file__).resolve().parent.parent
     try:
         rev = subprocess.run(["git", "rev-parse", "HEAD"], cwd=root, capture_output=True, text=True,
@@ -140,8 +143,9 @@ def run_training(
             return max_wall_s is None or time.time() - t0 < max_wall_s
 
     freq = max(1, int(pipe.get("eval_freq", 10_000)) // n_envs)
-    eval_cb = EvalCallback(eval_env, callback_on_new_best=_SaveNorm(), n_eval_episodes=len(held_out.scenarios),
-                           eval_freq=freq, log_path=str(out), best_model_save_path=str(out),
+    eval_cb = EvalCallback(eval_env, callback_on_new_best=_SaveNorm(),
+                           n_eval_episodes=len(held_out.scenarios), eval_freq=freq, log_path=str(out),
+                           best_model_save_path=str(out),
                            deterministic=True, verbose=0)
     ckpt = CheckpointCallback(max(1, int(pipe.get("checkpoint_freq", 50_000)) // n_envs),
                               str(out / "checkpoints"), name_prefix=algo,
@@ -153,8 +157,8 @@ def run_training(
     }
     (out / "config.yml").write_text(yaml.safe_dump(config, sort_keys=False))
     t0 = time.time()
-    model.learn(total_timesteps=int(pipe["n_timesteps"]), callback=CallbackList([eval_cb, ckpt, _WallClock()]),
-                progress_bar=progress_bar)
+    callbacks = CallbackList([eval_cb, ckpt, _WallClock()])
+    model.learn(total_timesteps=int(pipe["n_timesteps"]), callback=callbacks, progress_bar=progress_bar)
     wall = time.time() - t0
     model.save(str(out / "model.zip"))
     if isinstance(venv, VecNormalize):
