@@ -1,0 +1,129 @@
+"""Property-based robustness (issue 6): for parameters inside their valid ranges and arbitrary
+action sequences, in both envs, with both friction laws and both valves, every observation is
+finite and inside the observation space, or the episode has terminated with a
+``termination_reason``; no exception escapes. Kept CI-fast: few examples, short episodes."""
+
+from __future__ import annotations
+
+import inspect
+import warnings
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, event, given, settings
+from hypothesis import strategies as st
+
+from pma_gym.envs import PMAJointEnv, PMALengthEnv
+from pma_gym.params import ATM
+
+REASONS = {"length_below_min", "length_above_max", "joint_straight", "non_finite_state"}
+# the compiled and the numpy path of the env (issue 5) where the env offers the choice
+BACKENDS = ["numba", "numpy"] if "backend" in inspect.signature(PMALengthEnv).parameters else [None]
+COMBOS = [
+    (env_cls, friction, valve, backend)
+    for env_cls in (PMALengthEnv, PMAJointEnv)
+    for friction in ("karnopp", "viscous")
+    for valve in ("thesis", "physical")
+    for backend in BACKENDS
+]
+
+
+def params_strategy(plant: str) -> st.SearchStrategy[dict]:
+    """Physically meaningful ranges around Table 4.1 (SPEC 1.1, section 3 and issue 4's ranges)."""
+    mass = (0.3, 2.0) if plant == "length" else (0.3, 1.2)
+    return st.fixed_dictionaries(
+        {
+            "ms": st.floats(*mass),
+            "ps": st.floats(2.0 * ATM, 6.0 * ATM),
+            "T": st.floats(260.0, 340.0),
+            "zdot_thr": st.floats(0.0, 0.05),
+            "F_thr": st.floats(0.0, 2.0),
+            "C": st.floats(0.0, 40.0),
+            "K": st.floats(0.0, 80.0),
+        }
+    )
+
+
+@st.composite
+def episodes(draw, plant: str):
+    """Parameters, scenario, optional initial state and a piecewise-constant action sequence."""
+    params = draw(params_strategy(plant))
+    scenario = draw(st.sampled_from([None, "random"]))  # None: the plant's thesis default
+    state = None
+    if draw(st.booleans()):
+        hi = 0.0785 if plant == "joint" else 0.0875
+        state = (draw(st.floats(0.5 * ATM, 6.0 * ATM)), draw(st.floats(0.0525, hi)),
+                 draw(st.floats(-0.05, 0.05)))
+    segments = draw(
+        st.lists(
+            st.tuples(
+                st.one_of(st.floats(-8.0, 8.0), st.sampled_from([-5.0, 0.0, 5.0, 1e6, -1e6])),
+                st.integers(1, 80),
+            ),
+            min_size=1,
+            max_size=8,
+        )
+    )
+    dt = draw(st.sampled_from([1e-3, 2e-3, 5e-3]))
+    substeps = draw(st.sampled_from([1, 2]))
+    seed = draw(st.integers(0, 2**31 - 1))
+    return params, scenario, state, segments, dt, substeps, seed
+
+
+def check_episode(env_cls, friction, valve, backend, episode) -> None:
+    params, scenario, state, segments, dt, substeps, seed = episode
+    extra = {"backend": backend} if backend else {}
+    env = env_cls(friction=friction, valve=valve, params=params, scenario=scenario, dt=dt,
+                  substeps=substeps, **extra)
+    options = {"state": state} if state is not None else None
+    obs, info = env.reset(seed=seed, options=options)
+    assert np.all(np.isfinite(obs)) and env.observation_space.contains(obs)
+    for u, hold in segments:
+        for _ in range(hold):
+            obs, reward, terminated, truncated, info = env.step(np.array([u], dtype=np.float32))
+            assert obs.dtype == np.float32 and obs.shape == env.observation_space.shape
+            assert np.all(np.isfinite(obs)) and env.observation_space.contains(obs)
+            assert np.isfinite(reward)
+            assert abs(info["u"]) <= env.u_max  # clipped, as documented
+            if terminated:
+                assert info["termination_reason"] in REASONS
+                event(f"terminated: {info['termination_reason']}")
+                return
+            assert "termination_reason" not in info
+            # a running episode has a finite state strictly inside the working range
+            assert all(np.isfinite((info["p"], info["z"], info["zdot"], info["y"], info["error"])))
+            par = env.params
+            upper = par.z0 if env.plant_kind == "joint" else par.z_upper
+            assert par.z_min < info["z"] < upper
+            if truncated:
+                event("truncated")
+                return
+    event("running at the end of the actions")
+
+
+@pytest.mark.parametrize(
+    "env_cls, friction, valve, backend", COMBOS,
+    ids=[f"{e.plant_kind}-{f}-{v}-{b}" for e, f, v, b in COMBOS],
+)
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(data=st.data())
+def test_random_parameters_and_actions_never_escape(env_cls, friction, valve, backend, data):
+    episode = data.draw(episodes(env_cls.plant_kind))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # overflow inside a diverging RK4 step
+        check_episode(env_cls, friction, valve, backend, episode)
+
+
+@pytest.mark.parametrize("env_cls", [PMALengthEnv, PMAJointEnv])
+@pytest.mark.parametrize("u", [5.0, -5.0])
+@pytest.mark.parametrize("valve", ["thesis", "physical"])
+def test_full_voltage_ends_with_a_reason(env_cls, u, valve):
+    """Held at full voltage the open-loop plant leaves its working range, and says why."""
+    env = env_cls(friction="viscous", valve=valve)
+    env.reset(seed=0)
+    for _ in range(9000):
+        obs, _, terminated, truncated, info = env.step(np.array([u]))
+        assert np.all(np.isfinite(obs)) and env.observation_space.contains(obs)
+        if terminated or truncated:
+            break
+    assert terminated and info["termination_reason"] in REASONS
