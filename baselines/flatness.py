@@ -28,7 +28,7 @@ import numpy as np
 from pma_gym.model.load import LOADS, joint_external_force_rate
 from pma_gym.model.muscle import muscle_volume, muscle_volume_slope
 from pma_gym.model.plant import net_force
-from pma_gym.model.valve import thesis_flow_function
+from pma_gym.model.valve import physical_valve_voltage, thesis_flow_function
 from pma_gym.params import PMAParams
 
 #: the loads the controller knows, by the plant kind of the envs ("length" -> vertical mass)
@@ -104,9 +104,10 @@ def thesis_voltage_for_mass_flow(mdot: Any, p: Any, params: PMAParams) -> Any:
     return mdot / gain
 
 
-#: inverse valve maps (mdot, p, params) -> U; the physical valve's inverse is added by issue 5/SPEC 4
+#: inverse valve maps (mdot, p, params) -> U, one per valve of ``pma_gym.model.valve.VALVES``
 VALVE_INVERSES: dict[str, Callable[[Any, Any, PMAParams], Any]] = {
     "thesis": thesis_voltage_for_mass_flow,
+    "physical": physical_valve_voltage,  # SPEC 4
 }
 
 

@@ -241,3 +241,57 @@ def test_env_uses_the_physical_valve(env_cls):
         _, _, _, _, info_t = env_t.step(np.array([-2.0]))
     # the physical valve exhausts at the orifice equation's rate, not the thesis' one
     assert info["p"] != pytest.approx(info_t["p"], rel=1e-3)
+
+
+# ---------------------------------------------------------------- flatness controller on the physical valve
+def _run_flatness(env_cls, scenario):
+    from baselines.flatness import FlatnessController
+    from pma_gym.rollout import rollout
+
+    env = env_cls(scenario=scenario, valve="physical")
+    ctl = FlatnessController(plant=env.plant_kind)
+    tr = rollout(env, ctl, seed=0)
+    assert ctl.valve == "physical"  # reset(env) adopts the env's valve
+    return tr
+
+
+def _window(tr, a, b):
+    m = (tr.t >= a) & (tr.t < b)
+    return tr.error[m]
+
+
+@pytest.mark.slow
+def test_flatness_tracks_thesis_2_with_the_physical_valve():
+    """SPEC 3, exp 2 (independent re-implementation with the thesis valve): peak shortening
+    2.0-2.3 mm at the load reduction, elongation 1.5 mm at the raise, set point within 1e-4 m
+    at 0.30 s. The physical valve changes U, not the tracking."""
+    tr = _run_flatness(PMALengthEnv, "thesis-2")
+    assert not tr.terminated
+    assert 1.8e-3 <= -_window(tr, 3.0, 6.0).min() <= 2.5e-3  # shortens at the reduction
+    assert 1.2e-3 <= _window(tr, 6.0, 9.0).max() <= 1.8e-3  # elongates at the raise
+    for a, b in ((0.35, 3.0), (3.5, 6.0), (6.5, 9.0)):  # compensated within ~0.35 s (thesis)
+        assert np.abs(_window(tr, a, b)).max() < 1e-4
+    assert P0 <= tr.p.min() and tr.p.max() <= PS
+
+
+@pytest.mark.slow
+def test_flatness_tracks_thesis_6_with_the_physical_valve():
+    """SPEC 3, exp 6: onset 0.25 s, peak error 0.13 rad at the reduction and 0.10 rad at the
+    raise (thesis: 0.15 / 0.07), otherwise at most 0.02 rad."""
+    tr = _run_flatness(PMAJointEnv, "thesis-6")
+    assert not tr.terminated
+    assert 0.10 <= _window(tr, 3.0, 6.0).max() <= 0.16
+    assert 0.07 <= -_window(tr, 6.0, 9.0).min() <= 0.13
+    for a, b in ((0.35, 3.0), (3.6, 6.0), (6.6, 9.0)):
+        assert np.abs(_window(tr, a, b)).max() < 0.02
+    assert P0 <= tr.p.min() and tr.p.max() <= PS
+
+
+@pytest.mark.slow
+def test_physical_valve_cannot_hold_what_needs_subatmospheric_pressure():
+    """Exp 7 with the thesis valve goes down to ~0.94 bar at alpha_d = 1.3 rad with 0.5 kg;
+    the physical valve cannot exhaust below p0, so the joint leaves the working range."""
+    tr = _run_flatness(PMAJointEnv, "thesis-7")
+    assert tr.terminated and tr.termination_reason == "length_below_min"
+    assert 3.0 < tr.t[-1] < 6.0  # during the 0.5 kg window
+    assert tr.p.min() >= P0 - 1e-6
