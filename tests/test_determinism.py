@@ -1,0 +1,113 @@
+"""Determinism (issue 6): the same seed gives the same trajectory, bit for bit, within a process
+and across processes (fresh interpreters with different hash seeds), for the domain-randomised
+scenario; another seed gives another trajectory."""
+
+from __future__ import annotations
+
+import hashlib
+import inspect
+import os
+import subprocess
+import sys
+import textwrap
+
+import numpy as np
+import pytest
+
+from pma_gym.envs import PMALengthEnv
+
+# One recorder, run both here (exec) and in the subprocesses, so both sides do the same thing.
+RECORDER = textwrap.dedent(
+    """
+    import hashlib
+    import numpy as np
+    from pma_gym.envs import PMAJointEnv, PMALengthEnv
+
+    def record(plant, seed, friction, valve, backend, n_episodes=3, n_steps=600):
+        cls = PMALengthEnv if plant == "length" else PMAJointEnv
+        extra = {"backend": backend} if backend else {}
+        env = cls(scenario="random", friction=friction, valve=valve, **extra)
+        env.action_space.seed(seed)
+        h = hashlib.sha256()
+        for ep in range(n_episodes):
+            obs, info = env.reset(seed=seed if ep == 0 else None)  # later episodes: the env's own stream
+            sc = env.scenario
+            h.update(repr((sc.params, [(s.t, dict(s.changes)) for s in sc.schedule], sc.z_init)).encode())
+            h.update(obs.tobytes())
+            for _ in range(n_steps):
+                obs, r, term, trunc, info = env.step(env.action_space.sample() * 0.3)
+                h.update(obs.tobytes())
+                h.update(np.array([r, info["p"], info["z"], info["zdot"]]).tobytes())
+                if term or trunc:
+                    h.update(str(info.get("termination_reason")).encode())
+                    break
+        return h.hexdigest()
+    """
+)
+_ns: dict = {}
+exec(RECORDER, _ns)  # our own code, shared verbatim with the subprocess
+record = _ns["record"]
+
+BACKENDS = ["numba", "numpy"] if "backend" in inspect.signature(PMALengthEnv).parameters else [None]
+CASES = [
+    ("length", "karnopp", "thesis"),
+    ("joint", "karnopp", "physical"),
+    ("joint", "viscous", "thesis"),
+]
+
+
+def _in_subprocess(args: tuple, hash_seed: str) -> str:
+    code = RECORDER + f"\nprint(record(*{args!r}))\n"
+    env = dict(os.environ, PYTHONHASHSEED=hash_seed)
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env,
+                         check=True, cwd=os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+    return out.stdout.strip().splitlines()[-1]
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+@pytest.mark.parametrize("plant, friction, valve", CASES)
+def test_same_seed_same_trajectory_within_a_process(plant, friction, valve, backend):
+    args = (plant, 1234, friction, valve, backend)
+    assert record(*args) == record(*args)
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+@pytest.mark.parametrize("plant, friction, valve", CASES)
+def test_another_seed_another_trajectory(plant, friction, valve, backend):
+    assert record(plant, 1234, friction, valve, backend) != record(plant, 4321, friction, valve, backend)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_same_seed_same_trajectory_across_processes(backend):
+    for plant, friction, valve in CASES:
+        args = (plant, 98765, friction, valve, backend)
+        here = record(*args)
+        assert _in_subprocess(args, "0") == here
+        assert _in_subprocess(args, "12345") == here  # no dependence on str hashing / set order
+
+
+def test_reset_seed_restarts_the_random_scenario_stream():
+    """reset(seed) re-seeds np_random: the scenario drawn after it is the same every time."""
+    from pma_gym.envs import PMAJointEnv
+
+    env = PMAJointEnv(scenario="random")
+    draws = []
+    for _ in range(2):
+        env.reset(seed=7)
+        first = env.scenario
+        env.reset()
+        draws.append((first, env.scenario))
+    assert draws[0][0] == draws[1][0] and draws[0][1] == draws[1][1]
+    assert draws[0][0] != draws[0][1]  # unseeded resets continue the stream
+
+
+def test_digest_is_over_the_trajectory():
+    """The recorder must actually see the actions: a hand-made change of one step changes it."""
+    h1, h2 = hashlib.sha256(), hashlib.sha256()
+    env = PMALengthEnv(scenario="random")
+    for h, u in ((h1, 0.1), (h2, 0.2)):
+        obs, _ = env.reset(seed=3)
+        obs, *_ = env.step(np.array([u]))
+        h.update(obs.tobytes())
+    assert h1.hexdigest() != h2.hexdigest()
