@@ -6,8 +6,13 @@ from pma_gym.params import PMAParams
 
 __version__ = "0.1.0"
 
-for _id, _entry in (("pma_gym/PMALength-v0", "PMALengthEnv"), ("pma_gym/PMAJoint-v0", "PMAJointEnv")):
+for _id, _entry in (("pma_gym/PMALength-v0", "PMALength"), ("pma_gym/PMAJoint-v0", "PMAJoint")):
     if _id not in registry:
-        register(id=_id, entry_point=f"pma_gym.envs:{_entry}", disable_env_checker=False)
+        register(
+            id=_id,
+            entry_point=f"pma_gym.envs:{_entry}Env",
+            vector_entry_point=f"pma_gym.envs.vector:{_entry}VectorEnv",
+            disable_env_checker=False,
+        )
 
 __all__ = ["PMAParams", "__version__"]

@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from pma_gym.model import fast
 from pma_gym.model.load import angle_to_length_derivatives, joint_angle, joint_angle_rate
 from pma_gym.model.plant import Plant
 from pma_gym.params import PMAParams
@@ -58,6 +60,7 @@ class PMAEnv(gym.Env):
         termination_penalty: float = 1.0,
         integrator: str = "rk4",
         render_mode: str | None = None,
+        backend: str = "auto",
     ) -> None:
         _positive("dt", dt)
         _positive("substeps", substeps, integer=True)
@@ -88,6 +91,15 @@ class PMAEnv(gym.Env):
         for fr in ("karnopp", "viscous"):
             self._plants[fr] = Plant(load=load, valve=valve, friction=fr, integrator=integrator)
         self._scale = OUTPUT_SCALE[self.plant_kind]
+        # numba kernels compiled from the same model functions (pma_gym.model.fast), or Plant.step
+        backend = fast.resolve_backend(backend)
+        if backend == "auto":
+            compilable = valve in ("thesis", "physical") and integrator in ("rk4", "euler")
+            backend = "numba" if fast.HAVE_NUMBA and compilable else "numpy"
+        self.backend = backend
+        self._kern = fast.kernels(load, valve, integrator) if backend == "numba" else None
+        self._table = np.zeros((fast.N_PAR, 1))  # the current parameters, packed for the kernels
+        self._ref_chunks: dict[int, list] = {}
         self.action_space = spaces.Box(-self.u_max, self.u_max, (1,), dtype=np.float32)
         self.observation_space = spaces.Box(-OBS_BOUND, OBS_BOUND, (len(OBS_NAMES),), dtype=np.float32)
         self._renderer = None
@@ -100,6 +112,11 @@ class PMAEnv(gym.Env):
         self.plant = self._plants[self.friction]
         self.params = scenario.initial_params(self.base_params)
         self._params_info = self.params.as_dict()
+        self._karnopp = self.friction == "karnopp"
+        self._n_changes = len(scenario.schedule)
+        self._ref_chunks = {}
+        if self._kern is not None:
+            fast.pack_params(self.params, self._table[:, 0])
         self._next_change = 0
         self._k = 0
         self._n_steps = int(round(scenario.duration / self.dt))
@@ -144,6 +161,8 @@ class PMAEnv(gym.Env):
             changed = True
         if changed:
             self._params_info = self.params.as_dict()
+            if self._kern is not None:
+                fast.pack_params(self.params, self._table[:, 0])
 
     # ------------------------------------------------------------------ gym API
     def reset(self, *, seed: int | None = None, options: dict | None = None):
@@ -164,17 +183,24 @@ class PMAEnv(gym.Env):
             self.scenario = None  # a failed reset leaves no episode to step
             raise
         self._apply_schedule(0.0)
-        obs, info = self._observe(stuck=bool(self.plant.stuck(*self.state, self.params)))
+        if self._kern is not None:
+            _, stuck, _, zddot, y, ydot = self._kern.post(*self.state, self._table, 0, self._karnopp, True)
+            obs, info = self._observe(stuck, None, (zddot, y, ydot))
+        else:
+            obs, info = self._observe(stuck=bool(self.plant.stuck(*self.state, self.params)))
         if self.render_mode == "human":
             self.render()
         return obs, info
 
     def step(self, action: Any):
-        try:
-            a = np.asarray(action, dtype=float).reshape(-1)
-        except (TypeError, ValueError):
-            a = np.array([np.nan, np.nan])  # reported below
-        if a.size != 1 or not np.isfinite(a[0]):
+        if type(action) is np.ndarray and action.shape == (1,):  # the common case, without a copy
+            a = action.astype(float, copy=False)
+        else:
+            try:
+                a = np.asarray(action, dtype=float).reshape(-1)
+            except (TypeError, ValueError):
+                a = np.array([np.nan, np.nan])  # reported below
+        if a.size != 1 or not math.isfinite(a[0]):
             raise ValueError(
                 f"action {action!r} is not allowed; it must be one finite voltage in "
                 f"[-{self.u_max:g}, {self.u_max:g}] V (out-of-range values are clipped)"
@@ -187,15 +213,28 @@ class PMAEnv(gym.Env):
             )
         u = min(max(float(a[0]), -self.u_max), self.u_max)
         u_prev, self._u = self._u, u
-        p, z, zdot = self.plant.step(*self.state, u, self.params, self.dt, self.substeps)
-        self.state = (float(p), float(z), float(zdot))
-        self._k += 1
-        self._apply_schedule(self._k * self.dt)  # info at t shows the parameters acting from t on
-        reason = self._termination_reason()
-        stuck = reason is None and bool(self.plant.stuck(*self.state, self.params))
-        if stuck:  # the stick phase holds the load: report the velocity as the model holds it
-            self.state = (self.state[0], self.state[1], 0.0)
-        obs, info = self._observe(stuck, reason)
+        post = None
+        if self._kern is not None:  # the same model, compiled (pma_gym.model.fast)
+            p, z, zdot = self._kern.step(*self.state, u, self._table, 0, self.dt, self.substeps,
+                                         self._karnopp)
+            self._k += 1
+            if self._next_change < self._n_changes:
+                self._apply_schedule(self._k * self.dt)  # info at t shows the parameters acting from t on
+            code, stuck, zdot, zddot, y, ydot = self._kern.post(p, z, zdot, self._table, 0, self._karnopp,
+                                                                False)
+            self.state = (p, z, zdot)
+            reason = fast.REASONS[code]
+            post = (zddot, y, ydot)
+        else:
+            p, z, zdot = self.plant.step(*self.state, u, self.params, self.dt, self.substeps)
+            self.state = (float(p), float(z), float(zdot))
+            self._k += 1
+            self._apply_schedule(self._k * self.dt)  # info at t shows the parameters acting from t on
+            reason = self._termination_reason()
+            stuck = reason is None and bool(self.plant.stuck(*self.state, self.params))
+            if stuck:  # the stick phase holds the load: report the velocity as the model holds it
+                self.state = (self.state[0], self.state[1], 0.0)
+        obs, info = self._observe(stuck, reason, post)
         w_e, w_u, w_du = self.weights
         err = info["error"] / self._scale[5]
         reward = -(w_e * err**2 + w_u * (u / self.u_max) ** 2 + w_du * ((u - u_prev) / self.u_max) ** 2)
@@ -238,27 +277,56 @@ class PMAEnv(gym.Env):
         r = tuple(float(v) for v in self.scenario.reference(t))
         return r, r
 
-    def _observe(self, stuck: bool, reason: str | None = None):
+    _REF_CHUNK = 256  # control steps of reference evaluated at once (one array call)
+
+    def _to_length(self, r: tuple) -> tuple:
+        """A reference in output units mapped to length units (identity for the length plant)."""
+        return r
+
+    def _reference_at(self, k: int) -> tuple[tuple, tuple]:
+        """``reference(k*dt)``, evaluated on the time grid a chunk at a time and looked up."""
+        if k > self._n_steps:
+            return self.reference(k * self.dt)
+        chunk = k // self._REF_CHUNK
+        rows = self._ref_chunks.get(chunk)
+        if rows is None:
+            k0 = chunk * self._REF_CHUNK
+            t = np.arange(k0, min(k0 + self._REF_CHUNK, self._n_steps + 1)) * self.dt
+            r = np.broadcast_arrays(*self.scenario.reference(t))
+            out = list(map(tuple, np.stack(r, axis=1).tolist()))
+            if self.plant_kind == "length":
+                rows = list(zip(out, out, strict=True))
+            else:
+                ln = np.stack(np.broadcast_arrays(*self._to_length(tuple(r))), axis=1).tolist()
+                rows = list(zip(out, map(tuple, ln), strict=True))
+            self._ref_chunks[chunk] = rows
+        return rows[k % self._REF_CHUNK]
+
+    def _observe(self, stuck: bool, reason: str | None = None, post: tuple | None = None):
+        """Observation and info at the current state; ``post`` = (zddot, y, ydot) if already known."""
         t = self._k * self.dt
         p, z, zdot = self.state
-        finite = reason != "non_finite_state"
-        ref_out, ref_len = self.reference(t)
-        y, ydot = self.output(z, zdot) if reason is None else (z, zdot)
-        if reason is not None and self.plant_kind == "joint":
-            y, ydot = (float(np.nan_to_num(v)) for v in self.output(min(z, self.params.z0), zdot))
+        ref_out, ref_len = self._reference_at(self._k)
+        if post is None:
+            finite = reason != "non_finite_state"
+            y, ydot = self.output(z, zdot) if reason is None else (z, zdot)
+            if reason is not None and self.plant_kind == "joint":
+                y, ydot = (float(np.nan_to_num(v)) for v in self.output(min(z, self.params.z0), zdot))
+            zddot = float(self.plant.acceleration(p, z, zdot, self.params)) if finite else 0.0
+        else:
+            zddot, y, ydot = post
         c, span, s1, s2, s3, se = self._scale
-        error = y - ref_out[0]
-        raw = np.array(
-            [(p - P_CENTRE) / P_SPAN, (y - c) / span, ydot / s1, error / se,
-             (ref_out[0] - c) / span, ref_out[1] / s1, ref_out[2] / s2, ref_out[3] / s3,
-             self._u / self.u_max]
-        )
-        obs = np.clip(np.nan_to_num(raw, nan=0.0, posinf=OBS_BOUND, neginf=-OBS_BOUND),
-                      -OBS_BOUND, OBS_BOUND).astype(np.float32)
-        zddot = float(self.plant.acceleration(p, z, zdot, self.params)) if finite else 0.0
+        error = float(y - ref_out[0])
+        raw = ((p - P_CENTRE) / P_SPAN, (y - c) / span, ydot / s1, error / se,
+               (ref_out[0] - c) / span, ref_out[1] / s1, ref_out[2] / s2, ref_out[3] / s3,
+               self._u / self.u_max)
+        # np.clip(np.nan_to_num(raw, nan=0, posinf=B, neginf=-B), -B, B), on floats
+        obs = np.array([v if -OBS_BOUND <= v <= OBS_BOUND else
+                        (0.0 if v != v else (OBS_BOUND if v > 0 else -OBS_BOUND)) for v in raw],
+                       dtype=np.float32)
         info = {
             "t": t, "p": p, "z": z, "zdot": zdot, "zddot": zddot if not stuck else 0.0,
-            "y": y, "error": float(error) if np.isfinite(error) else 0.0,
+            "y": y, "error": error if math.isfinite(error) else 0.0,
             "ref": ref_len, "ref_output": ref_out, "params": dict(self._params_info),
             "stick": stuck, "u": self._u, "friction": self.friction, "scenario": self.scenario.name,
         }
@@ -296,3 +364,6 @@ class JointMixin:
     def reference(self, t: float) -> tuple[tuple, tuple]:
         r = tuple(float(v) for v in self.scenario.reference(t))
         return r, tuple(float(v) for v in angle_to_length_derivatives(*r, self.params))
+
+    def _to_length(self, r: tuple) -> tuple:
+        return angle_to_length_derivatives(*r, self.params)

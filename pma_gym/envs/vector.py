@@ -1,0 +1,520 @@
+"""A native batched ``gymnasium.vector.VectorEnv``: N plants stepped as arrays in one call.
+
+The N plants share one valve, integrator and plant kind; each has its own scenario (reference,
+parameters and parameter schedule), friction law, seed and random generator. Physics comes from
+the same model as the single env: ``Plant.step`` on arrays (``backend="numpy"``), or the numba
+kernels of ``pma_gym.model.fast`` compiled from the same functions (``backend="numba"``).
+Observation, reward, termination and ``info`` are those of ``PMALengthEnv`` / ``PMAJointEnv``,
+batched: ``info`` is a dict of arrays with ``_key`` masks, as gymnasium's vector envs give;
+``ref`` and ``ref_output`` are ``(N, 4)`` float arrays, ``params`` a dict of ``(N,)`` arrays,
+``friction``, ``scenario`` and ``termination_reason`` object arrays.
+
+```python
+import gymnasium as gym, pma_gym
+envs = gym.make_vec("pma_gym/PMAJoint-v0", num_envs=1024, vectorization_mode="vector_entry_point",
+                    scenario="random")
+obs, info = envs.reset(seed=0)
+```
+
+Autoreset follows Gymnasium 1.x: ``autoreset_mode="next_step"`` (default, as ``SyncVectorEnv``)
+resets an env on the step after it ended (that step returns the reset observation, reward 0,
+no termination); ``"same_step"`` resets at once and puts ``final_obs`` / ``final_info`` in info.
+``reset(seed=s)`` seeds env i with ``s + i`` (as ``SyncVectorEnv``), so env i reproduces a
+single env reset with seed ``s + i``. ``options`` as the single env's, where ``scenario`` and
+``state`` may also be lists with one entry per env, plus ``reset_mask``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+from gymnasium import spaces
+from gymnasium.utils import seeding
+from gymnasium.vector import AutoresetMode, VectorEnv
+from gymnasium.vector.utils import batch_space
+
+from pma_gym.envs.base import OBS_BOUND, P_CENTRE, P_SPAN, PMAEnv
+from pma_gym.envs.joint import PMAJointEnv
+from pma_gym.envs.length import PMALengthEnv
+from pma_gym.envs.vector_reference import BatchedReference
+from pma_gym.model import fast
+from pma_gym.model.friction import karnopp_stuck
+from pma_gym.model.load import angle_to_length_derivatives, joint_angle, joint_angle_rate
+from pma_gym.model.plant import Plant
+from pma_gym.params import PARAM_NAMES
+from pma_gym.scenarios import ScenarioSampler, get_scenario
+
+#: below this many envs ``backend="auto"`` uses numba (when installed), at or above it numpy,
+#: whose SIMD transcendental functions beat numba's scalar libm calls on large batches
+AUTO_NUMPY_MIN_ENVS = 512
+
+_ENV_CLASSES: dict[str, type[PMAEnv]] = {"length": PMALengthEnv, "joint": PMAJointEnv}
+_REASON_CODE = {r: c for c, r in enumerate(fast.REASONS)}
+
+
+def _readonly(a: np.ndarray) -> np.ndarray:
+    a.flags.writeable = False
+    return a
+
+
+class PMAVectorEnv(VectorEnv):
+    """N PMA plants of one kind (``plant="length"`` or ``"joint"``) as one vector env.
+
+    Args:
+        num_envs: number of plants N.
+        plant: ``"length"`` (as ``PMALengthEnv``) or ``"joint"`` (as ``PMAJointEnv``).
+        scenario: one scenario (name, ``Scenario`` or ``ScenarioSampler``) for all envs, or a
+            sequence of N of them.
+        autoreset_mode: ``"next_step"`` (default), ``"same_step"`` or ``"disabled"``
+            (``gymnasium.vector.AutoresetMode`` values work too).
+        backend: ``"auto"`` (numba below ``AUTO_NUMPY_MIN_ENVS`` envs when installed, numpy
+            otherwise), ``"numba"`` or ``"numpy"``; they agree to rounding.
+        **env_kwargs: the single env's arguments (friction, valve, dt, substeps, u_max,
+            params, error_weight, effort_weight, rate_weight, termination_penalty, integrator).
+    """
+
+    def __init__(
+        self,
+        num_envs: int = 1,
+        plant: str = "length",
+        scenario: Any = None,
+        autoreset_mode: str | AutoresetMode = AutoresetMode.NEXT_STEP,
+        backend: str = "auto",
+        render_mode: str | None = None,
+        **env_kwargs: Any,
+    ) -> None:
+        if not isinstance(num_envs, (int, np.integer)) or isinstance(num_envs, bool) or num_envs < 1:
+            raise ValueError(f"num_envs = {num_envs!r} is not allowed; it must be a positive integer")
+        if plant not in _ENV_CLASSES:
+            raise ValueError(f"plant = {plant!r}; valid plants are {sorted(_ENV_CLASSES)}")
+        if render_mode is not None:
+            raise ValueError(f"render_mode = {render_mode!r}; the vector env does not render (use None)")
+        env_kwargs.pop("max_episode_steps", None)  # make_vec passes the spec's; episodes end by scenario
+        try:
+            mode = AutoresetMode(autoreset_mode)
+        except ValueError:
+            raise ValueError(
+                f"autoreset_mode = {autoreset_mode!r}; valid are {[m.value for m in AutoresetMode]}"
+            ) from None
+        n = int(num_envs)
+        scen_list = self._scenario_list(scenario, n, "scenario")
+        proto_cls = _ENV_CLASSES[plant]
+        self._proto = proto_cls(scenario=scen_list[0], backend="numpy", **env_kwargs)
+        self._sources = [get_scenario(s, plant) if s is not None else self._proto._scenario_arg
+                         for s in scen_list]
+        backend = fast.resolve_backend(backend)
+        if backend == "auto":
+            backend = "numba" if fast.HAVE_NUMBA and n < AUTO_NUMPY_MIN_ENVS else "numpy"
+        self.backend = backend
+
+        pr = self._proto
+        self.num_envs = n
+        self.plant_kind = plant
+        self.render_mode = None
+        self.metadata = {"autoreset_mode": mode, "render_modes": []}
+        self.autoreset_mode = mode
+        self.single_observation_space = pr.observation_space
+        self.single_action_space = pr.action_space
+        self.observation_space = batch_space(pr.observation_space, n)
+        self.action_space = batch_space(pr.action_space, n)
+        self.dt, self.substeps, self.u_max = pr.dt, pr.substeps, pr.u_max
+        self._joint = plant == "joint"
+        self._scale = pr._scale
+        load = "joint" if self._joint else "vertical"
+        self._plant = Plant(load=load, valve=pr.valve, friction=self._stick_test, integrator=pr.integrator)
+        self._kern = fast.kernels(load, pr.valve, pr.integrator) if backend == "numba" else None
+
+        # per-env state
+        self._rngs: list[np.random.Generator | None] = [None] * n
+        self.np_random_seeds: list[int | None] = [None] * n
+        self._scenarios: list[Any] = [None] * n
+        self._params: list[Any] = [None] * n
+        self._next_change = np.zeros(n, dtype=np.int64)
+        self._next_t = np.full(n, np.inf)
+        self._table = np.zeros((fast.N_PAR, n))
+        self._cols = fast.par_columns(self._table)
+        self._params_info: dict[str, np.ndarray] | None = None
+        self._is_karnopp = np.ones(n, dtype=bool)
+        self._friction_names = np.full(n, None, dtype=object)
+        self._scenario_names = np.full(n, None, dtype=object)
+        self._ref = BatchedReference(n)
+        self._p, self._z, self._zdot = np.zeros(n), np.full(n, 0.065), np.zeros(n)
+        self._u = np.zeros(n)
+        self._k = np.zeros(n, dtype=np.int64)
+        self._n_steps = np.ones(n, dtype=np.int64)
+        self._autoreset = np.zeros(n, dtype=bool)
+        self._started = False
+        self._true = _readonly(np.ones(n, dtype=bool))
+
+    # ------------------------------------------------------------------ helpers
+    @staticmethod
+    def _scenario_list(scenario: Any, n: int, name: str) -> list[Any]:
+        if isinstance(scenario, (list, tuple)):
+            if len(scenario) != n:
+                raise ValueError(f"{name} has {len(scenario)} entries; it must have num_envs = {n}")
+            return list(scenario)
+        return [scenario] * n
+
+    def _stick_test(self, zdot: Any, f_net: Any, params: Any) -> Any:
+        """The per-env friction law: Karnopp where the env uses it, never stuck where viscous."""
+        return karnopp_stuck(zdot, f_net, params) & self._is_karnopp
+
+    def _set_params(self, i: int, params: Any) -> None:
+        self._params[i] = params
+        fast.pack_params(params, self._table[:, i])
+        self._params_info = None
+
+    def _reset_env(self, i: int, seed: int | None, options: dict) -> None:
+        """Reset env i exactly as ``PMAEnv.reset`` does (it runs the single env's own ``_start``)."""
+        if seed is not None or self._rngs[i] is None:
+            self._rngs[i], self.np_random_seeds[i] = seeding.np_random(seed)
+        source = self._sources[i]
+        if "scenario" in options:
+            source = get_scenario(options["scenario"][i], self.plant_kind)
+        scenario = source.sample(self._rngs[i]) if isinstance(source, ScenarioSampler) else source
+        pr = self._proto
+        pr._start(scenario, options["state"][i] if "state" in options else None)
+        pr._apply_schedule(0.0)
+        self._scenarios[i] = scenario
+        self._set_params(i, pr.params)
+        self._next_change[i] = pr._next_change
+        sched = scenario.schedule
+        self._next_t[i] = sched[pr._next_change].t if pr._next_change < len(sched) else np.inf
+        self._is_karnopp[i] = pr.friction == "karnopp"
+        self._friction_names[i] = pr.friction
+        self._scenario_names[i] = scenario.name
+        self._ref.set(i, scenario.reference)
+        self._p[i], self._z[i], self._zdot[i] = pr.state
+        self._u[i] = 0.0
+        self._k[i] = 0
+        self._n_steps[i] = pr._n_steps
+
+    def _apply_schedules(self, t: np.ndarray) -> None:
+        due = np.flatnonzero(self._next_t <= t + 1e-9)
+        for i in due:
+            sched = self._scenarios[i].schedule
+            j, params = int(self._next_change[i]), self._params[i]
+            while j < len(sched) and sched[j].t <= t[i] + 1e-9:
+                params = params.with_changes(**sched[j].changes)
+                j += 1
+            self._next_change[i] = j
+            self._next_t[i] = sched[j].t if j < len(sched) else np.inf
+            self._set_params(int(i), params)
+
+    def _params_dict(self, ix: Any = slice(None)) -> dict[str, np.ndarray]:
+        """``info["params"]``: one array per parameter, with gymnasium's ``_name`` masks."""
+        if not isinstance(ix, slice):
+            true = np.ones(len(ix), dtype=bool)
+            out = {name: self._table[j, ix] for j, name in enumerate(PARAM_NAMES)}
+            out.update({"_" + name: true for name in PARAM_NAMES})
+            return out
+        if self._params_info is None:
+            self._params_info = {
+                name: _readonly(self._table[j].copy()) for j, name in enumerate(PARAM_NAMES)
+            }
+            self._params_info.update({"_" + name: self._true for name in PARAM_NAMES})
+        return dict(self._params_info)
+
+    def _physics(self, u: np.ndarray) -> None:
+        if self._kern is not None:
+            self._kern.step_batch(self._p, self._z, self._zdot, u, self._table, self.dt, self.substeps,
+                                  self._is_karnopp)
+        else:
+            with np.errstate(all="ignore"):
+                p, z, zdot = self._plant.step(self._p, self._z, self._zdot, u, self._cols, self.dt,
+                                              self.substeps)
+            self._p, self._z, self._zdot = (np.asarray(v, dtype=float) for v in (p, z, zdot))
+
+    def _post(self, ix: Any, at_reset: np.ndarray) -> tuple[np.ndarray, ...]:
+        """Termination code, stick, zddot, y, ydot for envs ``ix`` (zdot zeroed in stick, in place)."""
+        p, z, zdot = self._p[ix], self._z[ix], self._zdot[ix]
+        m = p.shape[0]
+        if self._kern is not None:
+            table = self._table if isinstance(ix, slice) else self._table[:, ix]
+            code = np.empty(m, dtype=np.int64)
+            stuck = np.empty(m, dtype=bool)
+            zddot, y, ydot = np.empty(m), np.empty(m), np.empty(m)
+            zdot = zdot.copy()
+            self._kern.post_batch(p, z, zdot, table, self._is_karnopp[ix], at_reset, code, stuck, zddot,
+                                  y, ydot)
+            self._zdot[ix] = zdot
+            return code, stuck, zddot, y, ydot
+        par = self._cols if isinstance(ix, slice) else fast.par_columns(self._table[:, ix])
+        with np.errstate(all="ignore"):
+            finite = np.isfinite(p) & np.isfinite(z) & np.isfinite(zdot)
+            above = np.where(z >= par.z_upper, 4, 0)
+            if self._joint:
+                above = np.where(z >= par.z0, 3, above)
+            code = np.where(z <= par.z_min, 2, above)  # a finite length past the range names the cause
+            code = np.where((code == 0) & ~finite, 1, code)
+            code[at_reset] = 0
+            f_net = self._plant.net_force(p, z, par)
+            s = karnopp_stuck(zdot, f_net, par) & self._is_karnopp[ix]
+            stuck = s & (code == 0)
+            zdot = np.where(stuck & ~at_reset, 0.0, zdot)
+            zddot = np.where(s | (code == 1), 0.0, (f_net - par.C * zdot) / par.ms)
+            self._zdot[ix] = zdot
+            if self._joint:
+                zz = np.where(code == 0, z, np.minimum(z, par.z0))
+                y = joint_angle(zz, par)
+                ydot = joint_angle_rate(zz, zdot, par)
+                bad = code != 0
+                y = np.where(bad, np.nan_to_num(y), y)
+                ydot = np.where(bad, np.nan_to_num(ydot), ydot)
+            else:
+                y, ydot = z, zdot
+        return code, stuck, zddot, np.asarray(y, dtype=float), np.asarray(ydot, dtype=float)
+
+    def _observe(self, ix: Any, at_reset: np.ndarray) -> tuple[np.ndarray, dict, np.ndarray, np.ndarray]:
+        """Observation and info of envs ``ix``; also the termination code and the info error."""
+        code, stuck, zddot, y, ydot = self._post(ix, at_reset)
+        k = self._k[ix]
+        t = k * self.dt
+        ref_out = self._ref(t, ix)
+        if self._joint:
+            par = self._cols if isinstance(ix, slice) else fast.par_columns(self._table[:, ix])
+            ref_len = np.stack(angle_to_length_derivatives(*ref_out.T, par), axis=1)
+        else:
+            ref_len = ref_out
+        p, z, zdot, u = self._p[ix], self._z[ix], self._zdot[ix], self._u[ix]
+        c, span, s1, s2, s3, se = self._scale
+        with np.errstate(all="ignore"):
+            error = y - ref_out[:, 0]
+            raw = np.stack(
+                [(p - P_CENTRE) / P_SPAN, (y - c) / span, ydot / s1, error / se,
+                 (ref_out[:, 0] - c) / span, ref_out[:, 1] / s1, ref_out[:, 2] / s2, ref_out[:, 3] / s3,
+                 u / self.u_max], axis=1)
+        obs = np.clip(np.nan_to_num(raw, nan=0.0, posinf=OBS_BOUND, neginf=-OBS_BOUND),
+                      -OBS_BOUND, OBS_BOUND).astype(np.float32)
+        error = np.where(np.isfinite(error), error, 0.0)
+        m = p.shape[0]
+        true = self._true if m == self.num_envs else np.ones(m, dtype=bool)
+        info: dict[str, Any] = {
+            "t": t, "p": p.copy(), "z": z.copy(), "zdot": zdot.copy(),
+            "zddot": np.where(stuck, 0.0, zddot), "y": y, "error": error,
+            "ref": ref_len, "ref_output": ref_out,
+            "params": self._params_dict(ix),
+            "stick": stuck, "u": u.copy(), "friction": self._friction_names[ix].copy(),
+            "scenario": self._scenario_names[ix].copy(),
+        }
+        if self._joint:
+            info["alpha"] = y
+        for key in list(info):
+            info["_" + key] = true
+        ended = code != 0
+        if ended.any():
+            reasons = np.full(m, None, dtype=object)
+            reasons[ended] = [fast.REASONS[c] for c in code[ended]]
+            info["termination_reason"] = reasons
+            info["_termination_reason"] = ended
+        return obs, info, code, error
+
+    # ------------------------------------------------------------------ gym API
+    def reset(self, *, seed: int | Sequence[int | None] | None = None, options: dict | None = None):
+        options = dict(options or {})
+        mask = options.pop("reset_mask", None)
+        unknown = sorted(set(options) - {"scenario", "state"})
+        if unknown:
+            raise ValueError(
+                f"unknown reset option(s) {unknown}; valid are ['reset_mask', 'scenario', 'state']"
+            )
+        n = self.num_envs
+        if seed is None or isinstance(seed, (int, np.integer)):
+            seeds = [None if seed is None else int(seed) + i for i in range(n)]
+        else:
+            seeds = list(seed)
+            if len(seeds) != n:
+                raise ValueError(f"seed has {len(seeds)} entries; it must be an int, None or num_envs = {n}")
+        if "scenario" in options:
+            options["scenario"] = self._scenario_list(options["scenario"], n, "options['scenario']")
+        if "state" in options:
+            st = options["state"]
+            arr = np.asarray(st, dtype=float) if not isinstance(st, (list, tuple)) or len(st) != n else None
+            if arr is not None and arr.shape == (3,):
+                options["state"] = [st] * n
+            elif arr is not None and arr.shape != (n, 3):
+                raise ValueError(
+                    f"options['state'] = {st!r} must be (p, z, zdot) or one per env, shape ({n}, 3)"
+                )
+            elif arr is not None:
+                options["state"] = list(arr)
+        if mask is None:
+            mask = np.ones(n, dtype=bool)
+        else:
+            mask = np.asarray(mask)
+            if mask.dtype != np.bool_ or mask.shape != (n,) or not mask.any():
+                raise ValueError(
+                    f"options['reset_mask'] = {mask!r} must be a bool array of shape ({n},) with a True"
+                )
+            if not self._started:
+                raise ValueError("options['reset_mask'] needs a full reset first")
+        ix = np.flatnonzero(mask)
+        for i in ix:
+            self._reset_env(int(i), seeds[i], options)
+        self._started = True
+        self._autoreset[ix] = False
+        at_reset = np.ones(len(ix), dtype=bool)
+        sel = slice(None) if len(ix) == n else ix
+        obs, info, _, _ = self._observe(sel, at_reset)
+        if len(ix) != n:
+            info = self._scatter_info(info, ix)
+            full = np.zeros((n, *self.single_observation_space.shape), dtype=np.float32)
+            full[ix] = obs
+            obs = full
+        self._last_obs = obs
+        return obs, info
+
+    def _scatter_info(self, info: dict, ix: np.ndarray) -> dict:
+        """A subset info (rows ``ix``, masks included) spread to N rows, gymnasium style."""
+        n = self.num_envs
+        out: dict[str, Any] = {}
+        for key, val in info.items():
+            if key.startswith("_") and key[1:] in info:
+                continue
+            if isinstance(val, dict):
+                out[key] = self._scatter_info(val, ix)
+            else:
+                val = np.asarray(val)
+                full = np.full(n, None, dtype=object) if val.dtype == object else \
+                    np.zeros((n, *val.shape[1:]), dtype=val.dtype)
+                full[ix] = val
+                out[key] = full
+            mask = np.zeros(n, dtype=bool)
+            mask[ix] = np.asarray(info.get("_" + key, True), dtype=bool)
+            out["_" + key] = mask
+        return out
+
+    def step(self, actions: Any):
+        if not self._started:
+            raise RuntimeError("call reset() before step()")
+        n = self.num_envs
+        a = np.asarray(actions, dtype=float)
+        if a.size != n or not np.all(np.isfinite(a)):
+            raise ValueError(
+                f"actions of shape {np.shape(actions)} are not allowed; they must be {n} finite voltages "
+                f"in [-{self.u_max:g}, {self.u_max:g}] V, shape ({n}, 1) (out-of-range values are clipped)"
+            )
+        u = np.clip(a.reshape(n), -self.u_max, self.u_max)
+        if self.autoreset_mode == AutoresetMode.DISABLED and self._autoreset.any():
+            raise RuntimeError(
+                f"envs {np.flatnonzero(self._autoreset).tolist()} have ended; with autoreset_mode "
+                "'disabled' reset them with options={'reset_mask': ...}"
+            )
+        resetting = self._autoreset.copy() if self.autoreset_mode == AutoresetMode.NEXT_STEP else \
+            np.zeros(n, dtype=bool)
+        any_reset = bool(resetting.any())
+        if any_reset:
+            rix = np.flatnonzero(resetting)
+            for i in rix:
+                self._reset_env(int(i), None, {})
+            u = np.where(resetting, 0.0, u)
+            saved = (self._p[rix].copy(), self._z[rix].copy(), self._zdot[rix].copy())
+        u_prev = self._u.copy()
+        self._u = u
+        self._physics(u)
+        if any_reset:
+            self._p[rix], self._z[rix], self._zdot[rix] = saved
+            self._k += ~resetting
+        else:
+            self._k += 1
+        self._apply_schedules(self._k * self.dt)  # as the single env: info at t shows params from t on
+        obs, info, code, error = self._observe(slice(None), resetting)
+        w_e, w_u, w_du = self._proto.weights
+        err = error / self._scale[5]
+        reward = -(w_e * err**2 + w_u * (u / self.u_max) ** 2 + w_du * ((u - u_prev) / self.u_max) ** 2)
+        terminated = code != 0
+        reward = np.where(
+            terminated, reward - self._proto.termination_penalty * (self._n_steps - self._k + 1), reward
+        )
+        truncated = ~terminated & (self._k >= self._n_steps)
+        if any_reset:
+            reward[resetting] = 0.0
+            truncated[resetting] = False
+        done = terminated | truncated
+        if self.autoreset_mode == AutoresetMode.SAME_STEP and done.any():
+            dix = np.flatnonzero(done)
+            final_obs = np.full(n, None, dtype=object)
+            for i in dix:
+                final_obs[i] = obs[i]
+            final_info = self._scatter_info(self._take_info(info, dix), dix)
+            for i in dix:
+                self._reset_env(int(i), None, {})
+            robs, rinfo, _, _ = self._observe(dix, np.ones(len(dix), dtype=bool))
+            obs[dix] = robs
+            info = self._merge_info(info, rinfo, dix)
+            info["final_obs"], info["_final_obs"] = final_obs, done
+            info["final_info"], info["_final_info"] = final_info, done
+        self._autoreset = done
+        self._last_obs = obs
+        return obs, reward, terminated, truncated, info
+
+    @staticmethod
+    def _take_info(info: dict, ix: np.ndarray) -> dict:
+        """Rows ``ix`` of every array of a batched info (masks included)."""
+        return {key: PMAVectorEnv._take_info(val, ix) if isinstance(val, dict) else np.asarray(val)[ix]
+                for key, val in info.items()}
+
+    def _merge_info(self, info: dict, sub: dict, ix: np.ndarray) -> dict:
+        """Rows ``ix`` of ``info`` replaced by the subset info ``sub`` (the reset envs)."""
+        out = dict(info)
+        for key, val in sub.items():
+            if key.startswith("_"):
+                continue
+            if isinstance(val, dict):
+                merged = {k: v.copy() for k, v in info[key].items()}
+                for k, v in val.items():
+                    merged[k][ix] = v
+                out[key] = merged
+                continue
+            if key in info:
+                full = info[key].copy()
+                mask = np.array(info["_" + key], dtype=bool)
+            else:
+                full = np.zeros((self.num_envs, *val.shape[1:]), dtype=val.dtype) if val.dtype != object \
+                    else np.full(self.num_envs, None, dtype=object)
+                mask = np.zeros(self.num_envs, dtype=bool)
+            full[ix] = val
+            mask[ix] = np.asarray(sub["_" + key], dtype=bool)
+            out[key], out["_" + key] = full, mask
+        if "termination_reason" in info and "termination_reason" not in sub:
+            tr = info["termination_reason"].copy()
+            m = np.array(info["_termination_reason"], dtype=bool)
+            tr[ix], m[ix] = None, False
+            out["termination_reason"], out["_termination_reason"] = tr, m
+        return out
+
+    # ------------------------------------------------------------------ access
+    @property
+    def scenarios(self) -> list[Any]:
+        """The scenario each env currently runs."""
+        return list(self._scenarios)
+
+    def get_attr(self, name: str) -> tuple:
+        """Per-env values of an attribute of the single-env interface (``scenario``, ``params``)."""
+        if name == "scenario":
+            return tuple(self._scenarios)
+        if name == "params":
+            return tuple(self._params)
+        return tuple(getattr(self._proto, name) for _ in range(self.num_envs))
+
+    def close_extras(self, **kwargs: Any) -> None:
+        self._proto.close()
+
+
+class PMALengthVectorEnv(PMAVectorEnv):
+    """``PMAVectorEnv`` of the length plant (vector entry point of ``pma_gym/PMALength-v0``)."""
+
+    def __init__(self, num_envs: int = 1, **kwargs: Any) -> None:
+        super().__init__(num_envs=num_envs, plant="length", **kwargs)
+
+
+class PMAJointVectorEnv(PMAVectorEnv):
+    """``PMAVectorEnv`` of the joint plant (vector entry point of ``pma_gym/PMAJoint-v0``)."""
+
+    def __init__(self, num_envs: int = 1, **kwargs: Any) -> None:
+        super().__init__(num_envs=num_envs, plant="joint", **kwargs)
+
+
+__all__ = ["AUTO_NUMPY_MIN_ENVS", "PMAJointVectorEnv", "PMALengthVectorEnv", "PMAVectorEnv", "spaces"]

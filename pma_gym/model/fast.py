@@ -1,0 +1,322 @@
+"""Optional numba kernels compiled from the model's own functions (no second copy of the physics).
+
+The physics lives once, in ``pma_gym.model`` (valve, muscle, load, friction, plant), as small
+numpy functions of a ``PMAParams``. This module compiles *those same Python functions* with
+numba: each function's code object is re-bound to a globals dict in which
+
+* the other model functions it calls are replaced by their compiled versions,
+* ``np`` is a module that is numpy except for the few array idioms that have a scalar meaning
+  (``np.where(c, a, b)`` -> ``a if c else b``, ``np.clip``, ``np.ones_like``),
+
+and ``PMAParams`` is replaced by a namedtuple ``ParTuple`` with the same attribute names (the
+fields of Table 4.1, the derived a1..a10 and ``z_upper``), built inside the kernel from one row
+of a float64 array (``pack_params``). The integrator step mirrors ``Plant.step`` with
+``rk4_step``/``euler_step`` operation for operation.
+
+Without numba (``HAVE_NUMBA`` false) nothing here is used and the envs call ``Plant.step`` on
+numpy arrays; the numbers agree to rounding (libm vs numpy's SIMD transcendental functions).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+import sys
+import types
+from collections import namedtuple
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+from pma_gym.model import friction as _friction
+from pma_gym.model import integrators as _integrators
+from pma_gym.model import load as _load
+from pma_gym.model import muscle as _muscle
+from pma_gym.model import plant as _plant
+from pma_gym.model import valve as _valve
+from pma_gym.params import PARAM_NAMES, PMAParams
+
+try:  # optional dependency: the `fast` extra
+    import numba
+
+    HAVE_NUMBA = True
+except ImportError:  # pragma: no cover - exercised only without numba
+    numba = None
+    HAVE_NUMBA = False
+
+DERIVED = ("a1", "a2", "a3", "a4", "a5", "a7", "a8", "a9", "a10", "z_upper")
+PAR_FIELDS: tuple[str, ...] = tuple(PARAM_NAMES) + DERIVED
+N_PAR = len(PAR_FIELDS)
+ParTuple = namedtuple("ParTuple", PAR_FIELDS)  # type: ignore[misc]
+"""Stand-in for ``PMAParams`` inside compiled code: same attribute names, floats."""
+
+#: termination reason codes of the kernels, index = code (0 = running)
+REASONS: tuple[str | None, ...] = (
+    None, "non_finite_state", "length_below_min", "joint_straight", "length_above_max",
+)
+
+
+def pack_params(params: PMAParams, out: np.ndarray | None = None) -> np.ndarray:
+    """All fields and derived constants of one (scalar) ``params`` as a float64 vector of N_PAR."""
+    out = np.empty(N_PAR) if out is None else out
+    for j, name in enumerate(PAR_FIELDS):
+        out[j] = getattr(params, name)
+    return out
+
+
+def par_columns(table: np.ndarray) -> Any:
+    """A ``ParTuple`` of the rows of a ``(N_PAR, N)`` table: a batch ``PMAParams`` stand-in (views)."""
+    return ParTuple(*table)
+
+
+def _model_functions() -> dict[str, Callable]:
+    mods = (_valve, _muscle, _load, _friction, _plant)
+    return {
+        name: obj
+        for m in mods
+        for name, obj in vars(m).items()
+        if isinstance(obj, types.FunctionType) and obj.__module__ == m.__name__
+    }
+
+
+if HAVE_NUMBA:
+    _njit = numba.njit(cache=True, nogil=True, error_model="numpy")
+
+    @_njit
+    def _where(cond, a, b):  # scalar np.where
+        return a if cond else b
+
+    @_njit
+    def _clip(x, lo, hi):  # scalar np.clip (numpy's order: min(max(x, lo), hi))
+        return min(max(x, lo), hi)
+
+    @_njit
+    def _ones_like(x):
+        return 1.0
+
+    _np_scalar = types.ModuleType("pma_gym_numpy_scalar")
+    _np_scalar.__dict__.update({k: getattr(np, k) for k in dir(np) if not k.startswith("__")})
+    _np_scalar.where = _where
+    _np_scalar.clip = _clip
+    _np_scalar.ones_like = _ones_like
+
+    @_njit
+    def _never_stuck(zdot, f_net, params):  # friction.never_stuck on one plant
+        return False
+
+    _OVERRIDES: dict[Callable, Any] = {_friction.never_stuck: _never_stuck}
+
+    def _source_hash() -> str:
+        """Hash of the model's source files: part of every compiled name, so numba's on-disk cache
+        (keyed by the compiled function's own file only) never serves code inlined from an older
+        version of another model file."""
+        h = hashlib.sha1()
+        for mod in (_valve, _muscle, _load, _friction, _plant, _integrators, sys.modules[__name__]):
+            with open(mod.__file__, "rb") as fh:
+                h.update(fh.read())
+        return h.hexdigest()[:12]
+
+    _HASH = _source_hash()
+
+    def _clone(fn: Callable, glb: dict, tag: str) -> Any:
+        """``fn``'s code bound to the globals ``glb``, numba-compiled (cached on disk by name)."""
+        clone = types.FunctionType(fn.__code__, glb, fn.__name__, fn.__defaults__, fn.__closure__)
+        clone.__qualname__ = f"{fn.__qualname__}_{tag}{_HASH}"
+        return _njit(clone)
+    _COMPILED: dict[Callable, Any] = {}
+
+    def jit_model(fn: Callable) -> Any:
+        """numba-compile a model function (and the model functions it calls) for scalar inputs."""
+        if fn in _OVERRIDES:
+            return _OVERRIDES[fn]
+        if fn in _COMPILED:
+            return _COMPILED[fn]
+        models = _model_functions()
+        glb = dict(fn.__globals__)
+        glb["np"] = _np_scalar
+        for name in fn.__code__.co_names:
+            dep = glb.get(name)
+            if isinstance(dep, types.FunctionType) and models.get(name) is dep:
+                glb[name] = jit_model(dep)
+        _COMPILED[fn] = _clone(fn, glb, "")
+        return _COMPILED[fn]
+
+    @_njit
+    def _par(c, i):  # ParTuple from column i of the (N_PAR, N) parameter table
+        return ParTuple(c[0, i], c[1, i], c[2, i], c[3, i], c[4, i], c[5, i], c[6, i], c[7, i], c[8, i],
+                        c[9, i], c[10, i], c[11, i], c[12, i], c[13, i], c[14, i], c[15, i], c[16, i],
+                        c[17, i], c[18, i], c[19, i], c[20, i], c[21, i], c[22, i], c[23, i], c[24, i],
+                        c[25, i], c[26, i], c[27, i], c[28, i])
+
+    _BIG = float(np.finfo(np.float64).max)
+
+    @_njit
+    def _nan_to_num(x):  # np.nan_to_num on one float
+        if x != x:
+            return 0.0
+        if x == math.inf:
+            return _BIG
+        if x == -math.inf:
+            return -_BIG
+        return x
+
+    # ---- kernel templates: plain functions whose globals (load_force, mass_flow, JOINT, RK4, ...)
+    # ---- are bound per plant by ``kernels``; numba treats the bools as compile-time constants
+    load_force = mass_flow = karnopp = net_force = state_derivative = None
+    joint_angle = joint_angle_rate = stuck_at = derivative = step = post = None
+    JOINT = RK4 = False
+
+    def _t_stuck_at(p, z, zdot, par, is_karnopp):  # Plant.stuck
+        if is_karnopp:
+            return karnopp(zdot, net_force(p, z, load_force(z, par), par), par)
+        return False
+
+    def _t_derivative(p, z, zdot, u, par, stuck):  # Plant.derivative
+        mdot = mass_flow(u, p, par)
+        return state_derivative(p, z, zdot, mdot, load_force(z, par), stuck, par)
+
+    def _t_step(p, z, zdot, u, c, i, dt, substeps, is_karnopp):
+        """Plant.step with rk4_step / euler_step, operation for operation."""
+        par = _par(c, i)
+        h = dt / substeps
+        for _ in range(substeps):
+            s = stuck_at(p, z, zdot, par, is_karnopp)
+            zdot = 0.0 if s else zdot
+            k1 = derivative(p, z, zdot, u, par, s)
+            if RK4:
+                k2 = derivative(p + 0.5 * h * k1[0], z + 0.5 * h * k1[1], zdot + 0.5 * h * k1[2], u, par, s)
+                k3 = derivative(p + 0.5 * h * k2[0], z + 0.5 * h * k2[1], zdot + 0.5 * h * k2[2], u, par, s)
+                k4 = derivative(p + h * k3[0], z + h * k3[1], zdot + h * k3[2], u, par, s)
+                w = h / 6.0
+                p = p + w * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0])
+                z = z + w * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1])
+                zdot = zdot + w * (k1[2] + 2.0 * k2[2] + 2.0 * k3[2] + k4[2])
+            else:
+                p, z, zdot = p + h * k1[0], z + h * k1[1], zdot + h * k1[2]
+        return p, z, zdot
+
+    def _t_post(p, z, zdot, c, i, is_karnopp, at_reset):
+        """After a step: termination code, stick, zdot (0 in stick), zddot, output y and y'.
+
+        Mirrors ``PMAEnv._termination_reason`` and ``_observe``: in stick the velocity is
+        reported as zero; the acceleration is ``Plant.acceleration`` (0 in stick, 0 for a
+        non-finite state); on termination the joint output is taken at min(z, z0) through
+        ``np.nan_to_num``. ``at_reset``: the state of a reset (no termination test, velocity kept).
+        """
+        par = _par(c, i)
+        code = 0
+        if not at_reset:
+            if math.isfinite(z):  # a finite length past the range names the cause
+                if z <= par.z_min:
+                    code = 2
+                elif JOINT and z >= par.z0:
+                    code = 3
+                elif z >= par.z_upper:
+                    code = 4
+            if code == 0 and not (math.isfinite(p) and math.isfinite(z) and math.isfinite(zdot)):
+                code = 1
+        zddot = 0.0
+        stuck = False
+        if code != 1:
+            f_net = net_force(p, z, load_force(z, par), par)
+            s = karnopp(zdot, f_net, par) if is_karnopp else False
+            stuck = s and code == 0
+            if stuck and not at_reset:
+                zdot = 0.0
+            if not s:
+                zddot = (f_net - par.C * zdot) / par.ms
+        if JOINT:
+            if code == 0:
+                y = joint_angle(z, par)
+                ydot = joint_angle_rate(z, zdot, par)
+            else:
+                zz = par.z0 if par.z0 < z else z  # Python's min(z, z0), nan kept
+                y = _nan_to_num(joint_angle(zz, par))
+                ydot = _nan_to_num(joint_angle_rate(zz, zdot, par))
+        else:
+            y, ydot = z, zdot
+        return code, stuck, zdot, zddot, y, ydot
+
+    def _t_step_batch(p, z, zdot, u, c, dt, substeps, is_karnopp):
+        """Step N plants in place."""
+        for i in range(p.shape[0]):
+            p[i], z[i], zdot[i] = step(p[i], z[i], zdot[i], u[i], c, i, dt, substeps, is_karnopp[i])
+
+    def _t_post_batch(p, z, zdot, c, is_karnopp, at_reset, code, stuck, zddot, y, ydot):
+        """``post`` for N plants: zdot in place, the rest into the given arrays."""
+        for i in range(p.shape[0]):
+            code[i], stuck[i], zdot[i], zddot[i], y[i], ydot[i] = post(
+                p[i], z[i], zdot[i], c, i, is_karnopp[i], at_reset[i])
+
+    _TEMPLATES = {
+        "stuck_at": _t_stuck_at, "derivative": _t_derivative, "step": _t_step, "post": _t_post,
+        "step_batch": _t_step_batch, "post_batch": _t_post_batch,
+    }
+    _KERNELS: dict[tuple, Any] = {}
+
+    def kernels(load: str, valve: str, integrator: str) -> types.SimpleNamespace:
+        """Compiled ``step``/``post`` (one plant) and ``step_batch``/``post_batch`` (N plants).
+
+        ``load``, ``valve``, ``integrator`` are registry names (``Plant``'s arguments). Parameters
+        come as a ``(N_PAR, N)`` table (``pack_params`` columns); plant ``i`` uses column ``i``.
+        Compiled on first use and cached on disk by numba.
+        """
+        key = (load, valve, integrator)
+        if key in _KERNELS:
+            return _KERNELS[key]
+        if integrator not in ("rk4", "euler"):
+            raise ValueError(f"unknown integrator {integrator!r}; valid names are ['euler', 'rk4']")
+        glb = dict(globals())
+        glb.update(
+            load_force=jit_model(_load.LOADS[load]),
+            mass_flow=jit_model(_valve.VALVES[valve]),
+            karnopp=jit_model(_friction.karnopp_stuck),
+            net_force=jit_model(_plant.net_force),
+            state_derivative=jit_model(_plant.state_derivative),
+            joint_angle=jit_model(_load.joint_angle),
+            joint_angle_rate=jit_model(_load.joint_angle_rate),
+            JOINT=load == "joint",
+            RK4=integrator == "rk4",
+        )
+        tag = f"{load}_{valve}_{integrator}_"
+        for name, template in _TEMPLATES.items():
+            glb[name] = _clone(template, glb, tag)
+        out = types.SimpleNamespace(**{name: glb[name] for name in _TEMPLATES})
+        _warm_up(out)
+        _KERNELS[key] = out
+        return out
+
+    def _warm_up(k: types.SimpleNamespace) -> None:
+        """Compile (or load from the cache) the signatures the envs use, before the first step."""
+        c = pack_params(PMAParams())[:, None]
+        p, z, v = 2e5, 0.065, 0.0
+        k.step(p, z, v, 0.0, c, 0, 1e-3, 1, True)
+        k.post(p, z, v, c, 0, True, False)
+        a = np.array([p]), np.array([z]), np.array([v])
+        flag = np.ones(1, dtype=bool)
+        k.step_batch(*a, np.zeros(1), c, 1e-3, 1, flag)
+        k.post_batch(*a, c, flag, flag, np.zeros(1, dtype=np.int64), flag.copy(), np.zeros(1), np.zeros(1),
+                     np.zeros(1))
+
+else:  # pragma: no cover
+
+    def jit_model(fn: Callable) -> Any:
+        raise ImportError("numba is not installed; install the `fast` extra: pip install pma-gym[fast]")
+
+    def kernels(load: str, valve: str, integrator: str) -> types.SimpleNamespace:
+        raise ImportError("numba is not installed; install the `fast` extra: pip install pma-gym[fast]")
+
+
+def resolve_backend(backend: str) -> str:
+    """``"auto"`` -> ``"numba"`` when numba is importable, else ``"numpy"``; checks the name."""
+    if backend not in ("auto", "numba", "numpy"):
+        raise ValueError(f"backend = {backend!r}; valid are ['auto', 'numba', 'numpy']")
+    if backend == "auto":
+        return "numba" if HAVE_NUMBA else "numpy"
+    if backend == "numba" and not HAVE_NUMBA:
+        raise ValueError("backend = 'numba' needs numba; install the `fast` extra or use 'numpy'")
+    return backend
+
+
+_ = _integrators  # the step above mirrors rk4_step / euler_step of this module
