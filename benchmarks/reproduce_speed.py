@@ -1,0 +1,42 @@
+"""Time the thesis reproduction: the 17 closed-loop runs (target < 10 s on 2 cores), then the
+whole ``pma-gym reproduce`` (the 2 comparison runs, figures, report, open-loop figures).
+
+    python benchmarks/reproduce_speed.py [--jobs N] [--runs-only]
+
+Prints wall time and the ratio of simulated time to wall time. Not a test.
+"""
+
+from __future__ import annotations
+
+import argparse
+import tempfile
+import time
+
+from pma_gym import reproduce
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--jobs", type=int, default=1, help="worker processes for the runs (default 1)")
+    ap.add_argument("--runs-only", action="store_true", help="skip timing the full command")
+    args = ap.parse_args()
+    keys = [k for e in reproduce.EXPERIMENTS for k in e.runs]
+    scen = reproduce.run_scenarios()
+    reproduce.simulate(keys[0])  # warm-up: imports and any JIT compilation are not counted
+    t0 = time.perf_counter()
+    trajs = reproduce.simulate_all(keys, "thesis", args.jobs, progress=False)
+    wall = time.perf_counter() - t0
+    sim = sum(scen[k].duration for k in keys)
+    steps = sum(len(tr.t) - 1 for tr in trajs.values())
+    print(f"{len(keys)} thesis runs ({sim:.0f} s simulated, {steps} steps of 1 ms), jobs={args.jobs}: "
+          f"{wall:.2f} s wall, simulated/wall = {sim / wall:.1f}, {steps / wall:.0f} steps/s")
+    if not args.runs_only:
+        with tempfile.TemporaryDirectory() as out:
+            t0 = time.perf_counter()
+            reproduce.reproduce(out=out, jobs=args.jobs, progress=False)
+            full = time.perf_counter() - t0
+        print(f"full `pma-gym reproduce` (19 runs, figures, report, open-loop figures): {full:.2f} s wall")
+
+
+if __name__ == "__main__":
+    main()
