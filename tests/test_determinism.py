@@ -111,3 +111,33 @@ def test_digest_is_over_the_trajectory():
         obs, *_ = env.step(np.array([u]))
         h.update(obs.tobytes())
     assert h1.hexdigest() != h2.hexdigest()
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+@pytest.mark.parametrize("plant, valve", [("length", "thesis"), ("joint", "physical")])
+def test_batched_env_matches_single_envs_with_the_same_seeds(plant, valve, backend):
+    """Cross-check (the full single-vs-batched comparison is issue 5's): env i of a vector env
+    reset with seed s follows a single env reset with seed s + i, step for step."""
+    vector = pytest.importorskip("pma_gym.envs.vector")
+    from pma_gym.envs import PMAJointEnv
+
+    n, extra = 3, ({"backend": backend} if backend else {})
+    cls = PMALengthEnv if plant == "length" else PMAJointEnv
+    venv = vector.PMAVectorEnv(num_envs=n, plant=plant, scenario="random", valve=valve, **extra)
+    singles = [cls(scenario="random", valve=valve, **extra) for _ in range(n)]
+    obs, _ = venv.reset(seed=10)
+    for i, env in enumerate(singles):
+        np.testing.assert_array_equal(env.reset(seed=10 + i)[0], obs[i])
+    rng = np.random.default_rng(0)
+    alive = np.ones(n, dtype=bool)
+    for _ in range(3000):
+        actions = (0.3 * rng.uniform(-5.0, 5.0, (n, 1))).astype(np.float32)
+        obs, reward, term, trunc, _ = venv.step(actions)
+        for i in np.flatnonzero(alive):  # an ended env autoresets on the next step: stop there
+            o, r, te, tr, _ = singles[i].step(actions[i])
+            np.testing.assert_allclose(o, obs[i], rtol=0, atol=1e-6)
+            assert r == pytest.approx(reward[i], rel=1e-9, abs=1e-12)
+            assert (te, tr) == (bool(term[i]), bool(trunc[i]))
+            alive[i] = not (te or tr)
+        if not alive.any():
+            break

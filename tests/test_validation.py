@@ -516,3 +516,33 @@ def test_step_after_termination(env_cls):
         env.step(np.array([0.0]))
     env.reset(seed=0)  # a reset starts a fresh episode
     env.step(np.array([0.0]))
+
+
+# ---------------------------------------------------------------- the batched env (issue 5) answers alike
+@pytest.mark.parametrize(
+    "kwargs, fragments",
+    [
+        ({"num_envs": 0}, ["num_envs", "0", "positive integer"]),
+        ({"num_envs": 2.5}, ["num_envs", "2.5", "positive integer"]),
+        ({"plant": "arm"}, ["plant", "'arm'", "'joint'", "'length'"]),
+        ({"valve": "ideal"}, ["unknown valve", "'ideal'", "'physical'"]),
+        ({"dt": -1.0}, ["dt", "-1.0", "positive"]),
+        ({"num_envs": 2, "scenario": ["thesis-2"]}, ["scenario", "1", "num_envs", "2"]),
+        ({"scenario": "nope"}, ["unknown scenario", "'nope'", "'random'"]),
+    ],
+)
+def test_vector_env_bad_arguments(kwargs, fragments):
+    vector = pytest.importorskip("pma_gym.envs.vector")
+    with raises(*fragments):
+        vector.PMAVectorEnv(**kwargs)
+
+
+@pytest.mark.parametrize(
+    "actions", [np.array([[np.nan], [0.0]]), np.zeros((3, 1)), np.array([[np.inf], [1.0]])]
+)
+def test_vector_env_bad_actions(actions):
+    vector = pytest.importorskip("pma_gym.envs.vector")
+    venv = vector.PMAVectorEnv(num_envs=2)
+    venv.reset(seed=0)
+    with raises("actions", "finite voltages"):
+        venv.step(actions)
