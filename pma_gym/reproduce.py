@@ -364,14 +364,18 @@ def summaries(trajs: dict[str, Trajectory]) -> dict[str, dict]:
     return out
 
 
-def evaluate_claims(experiments: Sequence[Experiment], trajs, summ) -> list[dict[str, Any]]:
+def evaluate_claims(
+    experiments: Sequence[Experiment], trajs: dict[str, Trajectory], summ: dict[str, dict], notes: bool = True
+) -> list[dict[str, Any]]:
+    """One row per claim of the selected experiments; ``notes`` (written for the thesis valve) are
+    attached to the claims that do not hold."""
     nums = {e.number for e in experiments}
     rows = []
     for c in CLAIMS:
         if c.experiment in nums:
             measured, holds = c.check(summ, trajs)
             rows.append(dict(experiment=c.experiment, claim=c.text, measured=measured, holds=bool(holds),
-                             note="" if holds else c.note))
+                             note=c.note if notes and not holds else ""))
     return rows
 
 
@@ -475,7 +479,7 @@ def write_report(path: Path, command: str, experiments: Sequence[Experiment], su
         "(`CLAIMS` in `pma_gym/reproduce.py`): the thesis figures are read off plots, so a stated "
         "value (an error or a time) holds when the measured one is within a factor 1.5 of it, an "
         "order-of-magnitude value (\"~1e-5 m\") within a factor 3; qualitative claims are checked as "
-        "the comparison they state. A note follows a claim that does not hold.",
+        "the comparison they state. With the thesis valve a note follows a claim that does not hold.",
         "",
         f"## Claims: {held} of {len(claims)} hold",
         "",
@@ -515,10 +519,11 @@ def write_report(path: Path, command: str, experiments: Sequence[Experiment], su
             end = f"{r['t_end']:.3f}" if r["reached_z_min"] else "not reached"
             lines.append(f"| {r['figure']} | {r['label']} | {r['z_at_0_25']:.4f} | "
                          f"{r['p_at_0_25_bar']:.3f} | {end} |")
-        lines += ["", "| check (issue 3, independent model) | expected | measured | holds |",
-                  "|---|---|---|---|"]
+        if valve == "thesis":  # the independent values are for the thesis valve
+            lines += ["", "| check (issue 3, independent model) | expected | measured | holds |",
+                      "|---|---|---|---|"]
         for r in openloop_rows:
-            if r["figure"] == "4.10":
+            if r["figure"] == "4.10" and valve == "thesis":
                 want = OPENLOOP_REFERENCE[r["friction"]]
                 ok = abs(r["z_at_0_25"] - want) <= 2e-4
                 lines.append(f"| 1 kg {r['friction']} step: z at 0.25 s | {want:.4f} m | "
@@ -557,7 +562,7 @@ def reproduce(only: Sequence[str] | None = None, out: str | Path = DEFAULT_OUT, 
     trajs = simulate_all(keys, valve, jobs, progress)
     wall = time.perf_counter() - t0
     summ = summaries(trajs)
-    claims = evaluate_claims(experiments, trajs, summ)
+    claims = evaluate_claims(experiments, trajs, summ, notes=valve == "thesis")
     files = []
     for e in experiments:
         path = out / f"exp_{e.number}.png"

@@ -199,3 +199,35 @@ def test_model_acceleration_locks_in_stick_at_1_rad():
     assert np.mean(model.stick[m]) > 0.95
     assert np.max(np.abs(measured.error[m])) < 0.01
     assert math.isfinite(summarize(measured, band=0.01)["onset_time"])
+
+
+def test_nominal_knowledge_is_blind_to_the_steps():
+    """knowledge='nominal' with the right initial mass equals the oracle until the first step;
+    believing 1.5 kg while the plant has 1.0 kg (3-6 s) the sinusoid is tracked worse. (With a
+    constant set point a wrong mass leaves no standing error: at rest nu = K0*(yd - y) must be 0
+    for the mass flow to vanish, whatever mass the controller believes.)"""
+    oracle = run("thesis-5")
+    nominal = run("thesis-5", knowledge="nominal", params=PMAParams(ms=1.5))
+    before = oracle.t < 3.0
+    assert np.max(np.abs(oracle.error[before] - nominal.error[before])) < 1e-12
+    late = (oracle.t >= 4.5) & (oracle.t < 6.0)
+    assert np.max(np.abs(nominal.error[late])) > 3 * np.max(np.abs(oracle.error[late]))
+    back = oracle.t >= 7.5  # the mass is 1.5 kg again: both agree
+    assert np.max(np.abs(nominal.error[back])) == pytest.approx(np.max(np.abs(oracle.error[back])), rel=0.01)
+
+
+def test_pid_baseline_holds_the_joint():
+    """The PID (tuned on the nominal joint, see baselines/pid.py) keeps exp 6 in the working
+    range and settles within 0.01 rad before each step; it is a baseline, not a match for the
+    flatness controller."""
+    from baselines import PID
+
+    tr = rollout(PMAJointEnv(scenario="thesis-6"), PID())
+    assert not tr.terminated
+    s = summarize(tr, band=0.01)
+    assert s["onset_time"] < 1.0
+    assert s["recovery_time_1"] < 1.0 and s["recovery_time_2"] < 1.0
+    with pytest.raises(ValueError, match="plant"):
+        PID(plant="arm")
+    with pytest.raises(ValueError, match="gains"):
+        PID(gains=(1.0, 2.0))
