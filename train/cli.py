@@ -39,12 +39,33 @@ def _run(args: argparse.Namespace) -> int:
 
     if args.timesteps is not None and args.timesteps <= 0:
         raise ValueError(f"--timesteps = {args.timesteps} is not allowed; it must be a positive integer")
+    for flag, value in (("--n-envs", args.n_envs), ("--threads", args.threads)):
+        if value is not None and value <= 0:
+            raise ValueError(f"{flag} = {value} is not allowed; it must be a positive integer")
+    overrides = parse_overrides(args.hp)
+    _check_hp_keys(args.algo, overrides)
     out = run_training(
         args.algo, args.env, args.out, timesteps=args.timesteps, seed=args.seed, residual=args.residual,
-        control_period=args.control_period, n_envs=args.n_envs, overrides=parse_overrides(args.hp),
+        control_period=args.control_period, n_envs=args.n_envs, overrides=overrides,
         tensorboard=args.tensorboard, threads=args.threads, progress_bar=not args.no_progress,
         vec_env=args.vec_env, verbose=args.verbose,
         max_wall_s=None if args.max_minutes is None else 60.0 * args.max_minutes,
     )
     print(f"saved to {out}")
     return 0
+
+
+def _check_hp_keys(algo: str, overrides: dict) -> None:
+    """--hp keys must be pipeline keys or arguments of the SB3 algorithm (one readable error)."""
+    import inspect
+
+    import stable_baselines3 as sb3
+
+    from train.config import PIPELINE_KEYS
+
+    cls = {"ppo": sb3.PPO, "sac": sb3.SAC, "td3": sb3.TD3}[algo]
+    own = {"self", "env", "policy", "seed", "verbose", "device", "tensorboard_log", "_init_setup_model"}
+    valid = set(PIPELINE_KEYS) | (set(inspect.signature(cls.__init__).parameters) - own)
+    unknown = sorted(set(overrides) - valid)
+    if unknown:
+        raise ValueError(f"--hp {unknown} unknown for {algo}; valid keys are {sorted(valid)}")
