@@ -359,6 +359,8 @@ def summaries(trajs: dict[str, Trajectory]) -> dict[str, dict]:
         # the runs without steps are measured at their base run's step times, to compare segments
         steps = COMPARISON_STEPS if k.startswith("nominal-") else None
         out[k] = summarize(tr, band=BAND[scen[k].plant], hold=HOLD, step_times=steps)
+        out[k].update(p_min_bar=float(tr.p.min()) / 1e5, p_max_bar=float(tr.p.max()) / 1e5,
+                      end_time=float(tr.t[-1]), termination_reason=tr.termination_reason or "")
     if "thesis-4" in trajs:
         out["thesis-4:fine"] = summarize(trajs["thesis-4"], band=1e-6, hold=HOLD)
     return out
@@ -428,7 +430,7 @@ def plot_experiment(exp: Experiment, trajs: dict[str, Trajectory], path: Path, d
 # ------------------------------------------------------------------ report
 REPORT_KEYS = ("onset_time", "peak_error_1", "recovery_time_1", "peak_error_2", "recovery_time_2",
                "settled_max_error", "rms_error", "rms_error_after_onset", "max_abs_u", "rms_u",
-               "total_variation_u", "stick_fraction", "terminated")
+               "total_variation_u", "stick_fraction", "p_min_bar", "p_max_bar", "terminated")
 
 
 def _fmt(v: Any) -> str:
@@ -499,6 +501,15 @@ def write_report(path: Path, command: str, experiments: Sequence[Experiment], su
         for k in e.runs:
             cells = " | ".join(_fmt(summ[k].get(key, math.nan)) for key in REPORT_KEYS)
             lines.append(f"| {k} | {cells} |")
+    ended = [f"{k} ({summ[k]['termination_reason']} at t = {summ[k]['end_time']:.2f} s)"
+             for e in experiments for k in e.runs if summ[k]["terminated"]]
+    if ended:
+        lines += ["", "Runs that left the working range (the env terminates them; their metrics cover the "
+                  "part before): " + ", ".join(ended) + "."]
+        if valve == "physical":
+            lines += ["", "The physical valve keeps the pressure within [p0, ps] (SPEC 4); where a run needs "
+                      "less than ambient pressure (the thesis valve's joint runs reach about 0.85 bar, "
+                      "SPEC 1.6), no voltage can deliver it."]
     lines += ["", "## Figures", ""]
     for e in experiments:
         s = scen[e.runs[0]]
