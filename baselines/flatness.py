@@ -217,6 +217,7 @@ class FlatnessController:
         self.control_period = control_period
         self._cached_dict: dict | None = None
         self._cached_params: PMAParams = self.params
+        self._batch_cache: tuple[dict, PMAParams] | None = None
 
     @property
     def load(self) -> str:
@@ -224,7 +225,7 @@ class FlatnessController:
 
     def reset(self, env: Any = None) -> None:
         """Start an episode; with an env, adopt its plant kind, ``u_max`` and valve."""
-        self._cached_dict = None
+        self._cached_dict, self._batch_cache = None, None
         if env is None:
             return
         env = getattr(env, "unwrapped", env)
@@ -265,3 +266,36 @@ class FlatnessController:
 
     def act(self, obs: np.ndarray, info: dict) -> np.ndarray:
         return np.array([self.voltage(info)], dtype=np.float32)
+
+    def act_batch(self, obs: np.ndarray, info: dict) -> np.ndarray:
+        """Actions ``(N, 1)`` float32 for a batched vector env's ``info`` (``pma_gym.envs.vector``):
+        arrays ``p, z, zdot, zddot`` of shape (N,), ``ref`` (N, 4) in length units and, for the
+        oracle, ``params`` as a dict of (N,) arrays (gymnasium's ``_name`` masks are ignored)."""
+        if self.knowledge == "nominal":
+            par = self.params
+        else:
+            d = info.get("params")
+            if d is None:
+                raise ValueError("knowledge='oracle' needs info['params'] (the plant's current parameters)")
+            par = self._batch_params(d)
+        p, z, zdot = (np.asarray(info[k], dtype=float) for k in ("p", "z", "zdot"))
+        if self.acceleration == "measured":
+            zddot = np.asarray(info["zddot"], dtype=float)
+        else:
+            zddot = model_acceleration(p, z, zdot, par, self.load)
+        ref = np.asarray(info["ref"], dtype=float)
+        u = flatness_voltage(
+            p, z, zdot, zddot, tuple(ref.T), par, self.gains, self.load, self.valve, self.u_max
+        )
+        return np.asarray(u, dtype=np.float32).reshape(-1, 1)
+
+    def _batch_params(self, d: dict) -> PMAParams:
+        vals = {k: v for k, v in d.items() if not k.startswith("_")}
+        old = self._batch_cache
+        if old is not None and old[0].keys() == vals.keys() and all(
+            vals[k] is v or np.array_equal(vals[k], v) for k, v in old[0].items()
+        ):
+            return old[1]
+        par = PMAParams(**{k: np.array(v, dtype=float) for k, v in vals.items()})
+        self._batch_cache = (vals, par)  # holds the arrays, so identity checks stay valid
+        return par

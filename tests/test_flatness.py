@@ -231,3 +231,24 @@ def test_pid_baseline_holds_the_joint():
         PID(plant="arm")
     with pytest.raises(ValueError, match="gains"):
         PID(gains=(1.0, 2.0))
+
+
+def test_act_batch_on_the_vector_env_matches_single_envs():
+    """One controller drives N plants of the batched vector env through the same pure function;
+    each plant's error equals that of the single env run (through the mass step at 3 s)."""
+    from pma_gym.envs.vector import PMAJointVectorEnv
+
+    names = ["thesis-6", "thesis-8"]
+    env = PMAJointVectorEnv(num_envs=len(names), scenario=names)
+    ctl = FlatnessController()
+    ctl.reset(env)
+    obs, info = env.reset(seed=0)
+    errs = [info["error"].copy()]
+    for _ in range(3500):
+        action = ctl.act_batch(obs, info)
+        assert action.shape == (2, 1) and action.dtype == np.float32
+        obs, _, _, _, info = env.step(action)
+        errs.append(info["error"].copy())
+    errs = np.array(errs)
+    for i, name in enumerate(names):
+        np.testing.assert_allclose(errs[:, i], run(name).error[: len(errs)], rtol=0, atol=1e-9)
