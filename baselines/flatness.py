@@ -144,7 +144,7 @@ def flatness_voltage(
         params: the parameters the controller believes (fields may be arrays of the batch shape).
         gains: (K0, K1, K2) of the outer loop (``gains_from_poles``).
         load: ``"vertical"`` or ``"joint"`` (adds dFext/dt, 5.40).
-        valve: which valve map to invert (``"thesis"``).
+        valve: which valve map to invert (``"thesis"`` or ``"physical"``, ``VALVE_INVERSES``).
         u_max: saturation of the result; never NaN, also where the valve gain vanishes.
     """
     nu = outer_loop(z, zdot, zddot, ref, gains)
@@ -184,7 +184,7 @@ class FlatnessController:
             from p, z, z' with the controller's parameters (can lock in stick, SPEC 2).
         params: the nominal parameters (used by ``knowledge="nominal"``).
         u_max: output saturation [V]; ``reset(env)`` takes the env's ``u_max``.
-        valve: the valve map to invert (``"thesis"``); ``reset(env)`` takes the env's valve.
+        valve: the valve map to invert (``"thesis"`` or ``"physical"``); ``reset(env)`` takes the env's valve.
         control_period: period the policy acts at [s]; ``None``: every env step.
 
     ``act(obs, info)`` reads ``p, z, zdot, zddot, ref`` (length units) and, for the oracle,
