@@ -156,15 +156,16 @@ def run_training(
         "vec_env": vec_env, "plant": plant, "max_wall_s": max_wall_s,
     }
     (out / "config.yml").write_text(yaml.safe_dump(config, sort_keys=False))
-    t0 = time.time()
+    t0, cpu0 = time.time(), time.process_time()
     callbacks = CallbackList([eval_cb, ckpt, _WallClock()])
     model.learn(total_timesteps=int(pipe["n_timesteps"]), callback=callbacks, progress_bar=progress_bar)
-    wall = time.time() - t0
+    wall, cpu = time.time() - t0, time.process_time() - cpu0
     model.save(str(out / "model.zip"))
     if isinstance(venv, VecNormalize):
         venv.save(str(out / "vecnormalize.pkl"))
-    config.update(wall_time_s=round(wall, 1), timesteps_done=int(model.num_timesteps),
-                  best_mean_reward=float(eval_cb.best_mean_reward), cpu_count=os.cpu_count())
+    config.update(wall_time_s=round(wall, 1), cpu_time_s=round(cpu, 1),
+                  timesteps_done=int(model.num_timesteps), best_mean_reward=float(eval_cb.best_mean_reward),
+                  cpu_count=os.cpu_count())
     (out / "config.yml").write_text(yaml.safe_dump(config, sort_keys=False))
     venv.close()
     eval_env.close()

@@ -70,7 +70,8 @@ class ResidualWrapper(gym.Wrapper):
         a = float(np.clip(np.asarray(action, dtype=float).reshape(-1)[0], -1.0, 1.0))
         total, n = 0.0, 0
         for _ in range(self.hold):
-            obs, r, terminated, truncated, info = self.env.step(np.array([self.control_voltage(a)]))
+            u = np.array([self.control_voltage(a)], dtype=np.float32)  # as policies return it
+            obs, r, terminated, truncated, info = self.env.step(u)
             out = self._augment(obs, info)  # the controller acts once per inner (1 ms) step
             total, n = total + r, n + 1
             if terminated or truncated:

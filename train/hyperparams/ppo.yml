@@ -10,7 +10,7 @@ pma_gym/PMAJoint-v0: &joint
     reference_range: [0.85, 1.3]
     ps: [202650.0, 506625.0]
   eval_episodes: 8
-  eval_freq: 10000              # per env: every 80k steps with 8 envs
+  eval_freq: 50000              # total steps between evaluations (8 episodes of 900 steps)
   eval_seed: 12345
   checkpoint_freq: 50000
   n_steps: 512

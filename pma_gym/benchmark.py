@@ -1,0 +1,395 @@
+"""``pma-gym benchmark``: every policy on every scenario, the same metrics, one table (issue 4).
+
+Policies: the flatness controller with oracle and with nominal knowledge, the cascaded PID, and
+any trained agent folder (``--agent DIR``, ``train.agent.AgentPolicy``). Every run uses the
+1 ms env (``dt = 0.001``); an agent acting every 10 ms holds its action for 10 steps, so the
+metrics of every policy are computed on the same 1 ms grid (``pma_gym.metrics``).
+
+Scenarios: the thesis ones (deterministic: a deterministic policy gives the same run for every
+seed, so each is run once) and the held-out ones of ``pma_gym.benchmark_scenarios`` (drawn from
+the seed, run once per seed). A ``nominal`` controller believes ``nominal_params(scenario)``.
+
+Outputs in ``--out``: ``runs.csv`` (one row per run), ``summary.csv`` (mean, std, n per policy
+and scenario), ``benchmark.md`` (tables: policies as rows, scenarios grouped as columns, best
+per column in bold), ``trajectories_<scenario>.png`` and ``rms_by_scenario.png``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import math
+import time
+from collections.abc import Iterable, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from pma_gym.benchmark_scenarios import HELD_OUT, nominal_params
+
+BASELINES = ("flatness-oracle", "flatness-nominal", "pid")
+ENV_OF_PLANT = {"length": "pma_gym/PMALength-v0", "joint": "pma_gym/PMAJoint-v0"}
+SIM_DT = 1e-3
+#: settling band of the onset / recovery metrics, output units (metrics.summarize)
+BAND = {"length": 1e-4, "joint": 1e-2}
+#: the fixed-window RMS error starts here [s]: defined for every policy, also one that never settles
+RMS_FROM = 0.5
+THESIS_DEFAULT = tuple(f"thesis-{k}" for k in range(2, 16))
+DEFAULT_SCENARIOS = THESIS_DEFAULT + tuple(HELD_OUT)
+QUICK_SCENARIOS = ("thesis-6", "mismatch-mass-heavy")
+#: (key, column title, lower is better) of the Markdown tables, in order
+TABLE_METRICS = (
+    ("rms_error_from_0.5s", "RMS tracking error for t >= 0.5 s", True),
+    ("rms_error_after_onset", "RMS tracking error after onset (NaN: never settled)", True),
+    ("max_peak_error", "largest |error| at a parameter step (max over steps)", True),
+    ("max_recovery_time", "slowest recovery after a parameter step [s] (NaN: not recovered)", True),
+    ("onset_time", "onset time [s]", True),
+    ("rms_u", "RMS voltage [V]", True),
+    ("total_variation_u", "total variation of U [V] (smoothness)", True),
+    ("stick_fraction", "stick fraction", None),
+    ("terminated", "fraction of runs terminated early", True),
+)
+
+
+def scenario_names(names: Iterable[str] | None) -> list[str]:
+    """Validate scenario names (thesis catalogue or held-out set); ``None`` gives the default suite."""
+    from pma_gym.scenarios import THESIS_SCENARIOS
+
+    names = list(DEFAULT_SCENARIOS if names is None else names)
+    valid = list(THESIS_SCENARIOS) + list(HELD_OUT)
+    bad = [n for n in names if n not in valid]
+    if bad:
+        raise ValueError(f"unknown benchmark scenario(s) {bad}; valid names are {valid}")
+    return names
+
+
+def resolve(name: str, seed: int) -> Any:
+    """The concrete ``Scenario`` for ``name`` and ``seed`` (held-out ones are drawn from the seed)."""
+    from pma_gym.scenarios import THESIS_SCENARIOS
+
+    if name in HELD_OUT:
+        return HELD_OUT[name].sample(np.random.default_rng(seed))
+    return THESIS_SCENARIOS[name]
+
+
+def seeded(name: str) -> bool:
+    """Whether the scenario depends on the seed (the thesis ones do not)."""
+    return name in HELD_OUT
+
+
+class PolicySpec:
+    """A policy by name: a baseline in ``BASELINES`` or an agent folder; built per scenario."""
+
+    def __init__(self, spec: str, which: str = "best") -> None:
+        self.spec, self.which = spec, which
+        self._agent = None
+        if spec in BASELINES:
+            self.label, self.plant, self.control_period = spec, None, SIM_DT
+        else:
+            from train.agent import load_config
+
+            cfg = load_config(spec)  # raises FileNotFoundError naming the folder
+            self.label = Path(spec).name
+            self.plant = cfg.get("plant")
+            self.control_period = float(cfg["hyperparams"].get("control_period", 0.01))
+
+    def applies_to(self, plant: str) -> bool:
+        return self.plant is None or self.plant == plant
+
+    def build(self, scenario: Any) -> Any:
+        from baselines import PID, FlatnessController
+
+        if self.spec == "flatness-oracle":
+            return FlatnessController(plant=scenario.plant, knowledge="oracle")
+        if self.spec == "flatness-nominal":
+            return FlatnessController(plant=scenario.plant, knowledge="nominal",
+                                      params=nominal_params(scenario))
+        if self.spec == "pid":
+            return PID(plant=scenario.plant, params=nominal_params(scenario))
+        if self._agent is None:
+            from train.agent import AgentPolicy
+
+            self._agent = AgentPolicy(self.spec, which=self.which)
+        return self._agent
+
+
+def run_one(policy: Any, scenario: Any, seed: int) -> tuple[dict, Any]:
+    """Roll ``policy`` through ``scenario`` on the 1 ms grid; (metrics row, Trajectory)."""
+    import gymnasium as gym
+
+    import pma_gym  # noqa: F401 - registers the env ids
+    from pma_gym import metrics
+    from pma_gym.rollout import rollout
+
+    env = gym.make(ENV_OF_PLANT[scenario.plant], scenario=scenario, dt=SIM_DT)
+    try:
+        traj = rollout(env, policy, seed=seed)
+    finally:
+        env.close()
+    row = metrics.summarize(traj, band=BAND[scenario.plant], hold=0.1)
+    row["rms_error_from_0.5s"] = metrics.rms(traj.error[traj.t >= RMS_FROM])
+    peaks = [abs(v) for k, v in row.items() if k.startswith("peak_error_")]
+    recs = [v for k, v in row.items() if k.startswith("recovery_time_")]
+    row["max_peak_error"] = max(peaks) if peaks else math.nan
+    row["max_recovery_time"] = (math.nan if any(not np.isfinite(r) for r in recs) else max(recs)) if recs \
+        else math.nan
+    row["terminated"] = float(row["terminated"])
+    return row, traj
+
+
+def run_benchmark(
+    policies: Sequence[str],
+    scenarios: Sequence[str],
+    seeds: Sequence[int],
+    which: str = "best",
+    keep: str | None = None,
+    progress: bool = True,
+) -> tuple[list[dict], dict[str, Any]]:
+    """All runs: ([row per run], {policy label: Trajectory on scenario ``keep``, first seed})."""
+    from tqdm import tqdm
+
+    specs = [PolicySpec(p, which) for p in policies]
+    labels = [s.label for s in specs]
+    if len(set(labels)) != len(labels):
+        raise ValueError(f"policies {list(policies)} give duplicate labels {labels}; rename a folder")
+    plan = []
+    for name in scenario_names(scenarios):
+        for spec in specs:
+            for seed in (seeds if seeded(name) else seeds[:1]):
+                plan.append((spec, name, int(seed)))
+    rows, kept = [], {}
+    for spec, name, seed in tqdm(plan, desc="benchmark", unit="run", disable=not progress):
+        scenario = resolve(name, seed)
+        if not spec.applies_to(scenario.plant):
+            continue
+        t0 = time.perf_counter()
+        row, traj = run_one(spec.build(scenario), scenario, seed)
+        row.update(policy=spec.label, scenario=name, plant=scenario.plant, seed=seed,
+                   control_period=spec.control_period, wall_s=time.perf_counter() - t0)
+        rows.append(row)
+        if name == keep and spec.label not in kept:
+            kept[spec.label] = traj
+    return rows, kept
+
+
+def aggregate(rows: Sequence[dict], keys: Sequence[str]) -> dict[tuple[str, str], dict[str, tuple]]:
+    """(policy, scenario) -> metric -> (mean, std, n) over the runs (seeds); NaNs are skipped in the
+    mean and counted out of n (n = number of finite values); std is the population std (0 for one run)."""
+    groups: dict[tuple[str, str], list[dict]] = {}
+    for r in rows:
+        groups.setdefault((r["policy"], r["scenario"]), []).append(r)
+    out: dict[tuple[str, str], dict[str, tuple]] = {}
+    for key, rs in groups.items():
+        stats = {}
+        for k in keys:
+            vals = np.array([float(r.get(k, math.nan)) for r in rs], dtype=float)
+            fin = vals[np.isfinite(vals)]
+            stats[k] = (float(np.mean(fin)), float(np.std(fin)), int(fin.size)) if fin.size \
+                else (math.nan, math.nan, 0)
+        stats["runs"] = (float(len(rs)), 0.0, len(rs))
+        out[key] = stats
+    return out
+
+
+def best_per_column(
+    agg: dict[tuple[str, str], dict[str, tuple]], policies: Sequence[str], scenario: str, key: str,
+    lower: bool = True,
+) -> set[str]:
+    """Policies whose mean of ``key`` on ``scenario`` is the best (ties all marked)."""
+    vals = {p: agg[(p, scenario)][key][0] for p in policies if (p, scenario) in agg}
+    fin = {p: v for p, v in vals.items() if np.isfinite(v)}
+    if not fin:
+        return set()
+    target = min(fin.values()) if lower else max(fin.values())
+    return {p for p, v in fin.items() if math.isclose(v, target, rel_tol=1e-9, abs_tol=0.0)}
+
+
+def _fmt(mean: float, std: float, n: int, runs: int) -> str:
+    if not np.isfinite(mean):
+        return "NaN" if runs else "—"
+    s = f"{mean:.3g}"
+    if runs > 1:
+        s += f" ± {std:.2g}"
+    if 0 < n < runs:
+        s += f" ({n}/{runs})"
+    return s
+
+
+def group_of(name: str, plant: str) -> str:
+    return "held-out" if name in HELD_OUT else f"thesis {plant}"
+
+
+def markdown(
+    rows: Sequence[dict], periods: dict[str, float], seeds: Sequence[int], command: str = "",
+) -> str:
+    """The benchmark tables (one per metric of ``TABLE_METRICS``) as Markdown."""
+    keys = [k for k, _, _ in TABLE_METRICS]
+    agg = aggregate(rows, keys)
+    policies = list(dict.fromkeys(r["policy"] for r in rows))
+    scen_plant = {r["scenario"]: r["plant"] for r in rows}
+    scenarios = list(scen_plant)
+    lines = [
+        "Generated by `pma-gym benchmark`" + (f": `{command}`" if command else "") + ".",
+        "",
+        f"Each cell: mean ± std over seeds {list(seeds)} on the held-out scenarios (drawn from the seed); "
+        "the thesis scenarios are deterministic, and so is every policy here (agents act "
+        "deterministically), so they are run once. `—`: the policy does not apply to that plant. "
+        "**Bold**: best in the column. Every policy is simulated and scored on the same 1 ms grid; "
+        "`period` is the interval at which the policy chooses a new voltage.",
+        "",
+    ]
+    groups = list(dict.fromkeys(group_of(s, scen_plant[s]) for s in scenarios))
+    for key, title, lower in TABLE_METRICS:
+        lines += [f"### {title}", ""]
+        for g in groups:
+            cols = [s for s in scenarios if group_of(s, scen_plant[s]) == g
+                    and any(np.isfinite(agg[(p, s)][key][0]) for p in policies if (p, s) in agg)]
+            if not cols:  # e.g. step metrics on scenarios without parameter steps
+                continue
+            lines.append(f"**{g}**")
+            lines.append("")
+            lines.append("| policy | period | " + " | ".join(cols) + " |")
+            lines.append("|---|---|" + "---|" * len(cols))
+            best = {s: (best_per_column(agg, policies, s, key, lower) if lower is not None else set())
+                    for s in cols}
+            for p in policies:
+                cells = []
+                for s in cols:
+                    if (p, s) not in agg:
+                        cells.append("—")
+                        continue
+                    mean, std, n = agg[(p, s)][key]
+                    txt = _fmt(mean, std, n, agg[(p, s)]["runs"][2])
+                    cells.append(f"**{txt}**" if p in best[s] else txt)
+                lines.append(f"| {p} | {periods[p] * 1e3:g} ms | " + " | ".join(cells) + " |")
+            lines.append("")
+    return "\n".join(lines)
+
+
+def write_csv(path: Path, rows: Sequence[dict]) -> None:
+    keys = list(dict.fromkeys(k for r in rows for k in r))
+    first = ["policy", "scenario", "plant", "seed", "control_period"]
+    keys = first + [k for k in keys if k not in first]
+    with open(path, "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=keys)
+        w.writeheader()
+        for r in rows:
+            w.writerow(r)
+
+
+def write_summary(path: Path, rows: Sequence[dict]) -> None:
+    keys = [k for k, _, _ in TABLE_METRICS]
+    agg = aggregate(rows, keys)
+    with open(path, "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(["policy", "scenario", "runs"] + [f"{k}_{s}" for k in keys for s in ("mean", "std", "n")])
+        for (p, s), st in agg.items():
+            w.writerow([p, s, st["runs"][2]] + [v for k in keys for v in st[k]])
+
+
+def plot_trajectories(path: Path, trajs: dict[str, Any], scenario: str) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(4, 1, figsize=(9, 10), sharex=True)
+    for i, (label, tr) in enumerate(trajs.items()):
+        if i == 0:
+            ax[1].plot(tr.t, tr.y_ref, "k--", lw=1, label="reference")
+        ax[0].plot(tr.t, tr.u, lw=0.8, label=label)
+        ax[1].plot(tr.t, tr.y, lw=1, label=label)
+        ax[2].plot(tr.t, tr.error, lw=1, label=label)
+        ax[3].plot(tr.t, tr.p / 1e5, lw=1, label=label)
+    unit = "rad" if scenario in HELD_OUT or any(np.max(t.y) > 0.5 for t in trajs.values()) else "m"
+    for a, lab in zip(ax, ("U [V]", f"output [{unit}]", f"error y - y_d [{unit}]", "p [bar]"), strict=True):
+        a.set_ylabel(lab)
+        a.grid(alpha=0.3)
+    ax[1].legend(fontsize=8, ncol=2)
+    ax[-1].set_xlabel("t [s]")
+    ax[0].set_title(f"all policies on {scenario} (1 ms grid)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def plot_rms(path: Path, rows: Sequence[dict]) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    key = "rms_error_from_0.5s"
+    agg = aggregate(rows, [key])
+    policies = list(dict.fromkeys(r["policy"] for r in rows))
+    scen_plant = {r["scenario"]: r["plant"] for r in rows}
+    fig, axes = plt.subplots(1, 2, figsize=(14, 5), gridspec_kw={"width_ratios": [1, 3]})
+    for ax, plant, unit in zip(axes, ("length", "joint"), ("m", "rad"), strict=True):
+        cols = [s for s, pl in scen_plant.items() if pl == plant]
+        if not cols:
+            ax.set_visible(False)
+            continue
+        width = 0.8 / max(1, len(policies))
+        x = np.arange(len(cols))
+        for i, p in enumerate(policies):
+            m = [agg.get((p, s), {key: (np.nan, np.nan, 0)})[key] for s in cols]
+            ax.bar(x + i * width, [v[0] for v in m], width, yerr=[v[1] for v in m], label=p)
+        ax.set_xticks(x + 0.4 - width / 2, cols, rotation=60, ha="right", fontsize=8)
+        ax.set_yscale("log")
+        ax.set_ylabel(f"RMS error, t >= {RMS_FROM} s [{unit}]")
+        ax.set_title(f"{plant} scenarios")
+        ax.grid(alpha=0.3, axis="y")
+    axes[-1].legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    p = subparsers.add_parser(
+        "benchmark", help="evaluate controllers and trained agents on the scenario suite",
+        description="Run flatness (oracle, nominal), PID and trained agents on thesis and held-out "
+                    "scenarios; write CSV, a Markdown table and plots.",
+    )
+    p.add_argument("--agent", nargs="*", default=[], metavar="DIR", help="trained agent folder(s)")
+    p.add_argument("--baselines", nargs="*", default=list(BASELINES), choices=BASELINES)
+    p.add_argument("--scenarios", nargs="*", default=None, help="default: thesis-2..15 + held-out")
+    p.add_argument("--seeds", nargs="*", type=int, default=[0, 1, 2])
+    p.add_argument("--which", default="best", choices=("best", "final"), help="agent checkpoint")
+    p.add_argument("--plot-scenario", default="thesis-7")
+    p.add_argument("--out", default="out/benchmark", help="output folder")
+    p.add_argument("--quick", action="store_true", help=f"only {list(QUICK_SCENARIOS)}, one seed")
+    p.add_argument("--no-plots", action="store_true")
+    p.add_argument("--no-progress", action="store_true")
+    p.set_defaults(func=_run)
+
+
+def _run(args: argparse.Namespace) -> int:
+    import sys
+
+    scenarios = list(QUICK_SCENARIOS) if args.quick else args.scenarios
+    seeds = args.seeds[:1] if args.quick else args.seeds
+    if not seeds:
+        raise ValueError("--seeds needs at least one seed")
+    names = scenario_names(scenarios)
+    keep = args.plot_scenario if args.plot_scenario in names else names[0]
+    policies = list(args.baselines) + list(args.agent)
+    t0 = time.perf_counter()
+    rows, kept = run_benchmark(policies, names, seeds, args.which, keep, progress=not args.no_progress)
+    wall = time.perf_counter() - t0
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    periods = {PolicySpec(p, args.which).label: PolicySpec(p, args.which).control_period for p in policies}
+    command = "pma-gym " + " ".join(sys.argv[1:]) if sys.argv[0].endswith("pma-gym") else ""
+    write_csv(out / "runs.csv", rows)
+    write_summary(out / "summary.csv", rows)
+    md = markdown(rows, periods, seeds, command)
+    md += f"\n{len(rows)} runs in {wall:.0f} s wall time.\n"
+    (out / "benchmark.md").write_text(md)
+    if not args.no_plots:
+        plot_trajectories(out / f"trajectories_{keep}.png", kept, keep)
+        plot_rms(out / "rms_by_scenario.png", rows)
+    print(md)
+    print(f"wrote {out}/runs.csv, summary.csv, benchmark.md" + ("" if args.no_plots else " and plots"))
+    return 0

@@ -1,0 +1,159 @@
+"""The training pipeline end to end: train a few steps, save, load, benchmark (issue 4)."""
+
+from __future__ import annotations
+
+import math
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import pma_gym  # noqa: F401
+from baselines import FlatnessController
+from pma_gym.params import ATM, PMAParams
+from pma_gym.rollout import rollout
+from train.config import load_hyperparams, parse_overrides, split
+from train.scenarios import FixedScenarioSet, HoldableRandomScenario, eval_scenarios, holding_pressure
+from train.wrappers import make_env
+
+torch = pytest.importorskip("torch")
+pytest.importorskip("stable_baselines3")
+torch.set_num_threads(1)
+
+TINY = {
+    "ppo": {"n_envs": 2, "n_steps": 128, "batch_size": 64, "n_epochs": 1,
+            "policy_kwargs": {"net_arch": [16, 16]}, "eval_freq": 256},
+    "sac": {"learning_starts": 200, "batch_size": 32, "buffer_size": 2000,
+            "policy_kwargs": {"net_arch": [16, 16]}, "eval_freq": 400},
+    "td3": {"learning_starts": 200, "batch_size": 32, "buffer_size": 2000,
+            "policy_kwargs": {"net_arch": [16, 16]}, "eval_freq": 400},
+}
+COMMON = {"eval_episodes": 1, "checkpoint_freq": 100000}
+
+
+def _train(algo, out, residual=False, steps=600):
+    from train.train import run_training
+
+    return run_training(algo, "pma_gym/PMAJoint-v0", out, timesteps=steps, seed=3, residual=residual,
+                        overrides={**TINY[algo], **COMMON}, progress_bar=False)
+
+
+def test_overrides_parse_as_yaml():
+    o = parse_overrides(["learning_rate=1e-4", "policy_kwargs={net_arch: [8, 8]}", "normalize=false"])
+    assert o == {"learning_rate": 1e-4, "policy_kwargs": {"net_arch": [8, 8]}, "normalize": False}
+    with pytest.raises(ValueError, match="key=value"):
+        parse_overrides(["learning_rate"])
+
+
+def test_hyperparams_resolve_in_order_yaml_residual_override():
+    hp = load_hyperparams("sac", "pma_gym/PMAJoint-v0", {"batch_size": 7})
+    assert hp["batch_size"] == 7 and "residual" not in hp
+    pipe, algo = split(hp)
+    assert "control_period" in pipe and "learning_rate" in algo and "scenario" not in algo
+    res = load_hyperparams("sac", "pma_gym/PMAJoint-v0", residual=True)
+    assert res["residual"]["nominal"] == {"ms": 0.75}
+    with pytest.raises(ValueError, match="valid values"):
+        load_hyperparams("a2c", "pma_gym/PMAJoint-v0")
+
+
+def test_training_scenarios_can_hold_their_reference_and_are_not_thesis():
+    s = HoldableRandomScenario(plant="joint", ps=(2 * ATM, 5 * ATM), margin=1.15)
+    rng = np.random.default_rng(0)
+    for _ in range(30):
+        sc = s.sample(rng)
+        assert sc.name == "random"
+        lo, hi = sc.reference.bounds()
+        masses = [sc.params["ms"]] + [st.changes["ms"] for st in sc.schedule if "ms" in st.changes]
+        need = holding_pressure("joint", np.linspace(lo, hi, 9), max(masses))
+        assert sc.params["ps"] >= 1.15 * need * (1 - 1e-12)
+        for st in sc.schedule:
+            if "ps" in st.changes:
+                assert st.changes["ps"] >= 1.15 * need * (1 - 1e-12)
+
+
+def test_holding_pressure_matches_equation_4_48_by_hand():
+    # joint at alpha = 0.9 rad, ms = 0.75 kg, by hand: z = 0.1*(cos 0.45 - 1) + 0.079 = 0.069043 m,
+    # Fext = 0.75*9.81*cos 0.9/sin 0.45 = 10.513 N, dV/dz = a8 - a10*z^2 = 6.2933e-5 m^2,
+    # p = (Fext - K*z)/(dV/dz) + p0 = (10.513 - 2.7617)/6.2933e-5 + 101325 = 2.2449e5 Pa
+    assert holding_pressure("joint", [0.9], 0.75) == pytest.approx(2.2449e5, rel=2e-3)
+
+
+def test_fixed_scenario_set_cycles_and_eval_set_is_reproducible():
+    s = HoldableRandomScenario(plant="joint")
+    a, b = eval_scenarios(s, 3, 7), eval_scenarios(s, 3, 7)
+    assert [x.params for x in a] == [x.params for x in b] and a[0].params != a[1].params
+    fs = FixedScenarioSet(a)
+    rng = np.random.default_rng(0)
+    assert [fs.sample(rng).name for _ in range(4)] == ["eval-0", "eval-1", "eval-2", "eval-0"]
+
+
+def test_residual_wrapper_with_zero_action_is_the_nominal_flatness_controller():
+    env = make_env("pma_gym/PMAJoint-v0", "thesis-7", 0.01, {"scale": 1.0, "nominal": {"ms": 0.75}})
+    obs, info = env.reset(seed=0)
+    assert env.observation_space.shape == (10,) and env.action_space.shape == (1,)
+    ys = []
+    done = False
+    while not done:
+        obs, r, te, tr, info = env.step(np.zeros(1))
+        ys.append(info["y"])
+        done = te or tr
+    ref = rollout(gym.make("pma_gym/PMAJoint-v0", scenario="thesis-7"),
+                  FlatnessController("joint", knowledge="nominal", params=PMAParams(ms=0.75)))
+    assert len(ys) == 900
+    np.testing.assert_array_equal(np.array(ys), ref.y[10::10])
+
+
+@pytest.mark.parametrize("algo", ["ppo", "sac", "td3"])
+def test_each_algorithm_trains_saves_loads_and_benchmarks(tmp_path, algo):
+    from pma_gym.benchmark import run_benchmark
+    from train.agent import AgentPolicy
+
+    out = _train(algo, tmp_path / algo, steps=600 if algo != "ppo" else 512)
+    for f in ("model.zip", "config.yml", "vecnormalize.pkl", "best_model.zip"):
+        assert (out / f).is_file(), f
+    pol = AgentPolicy(out)
+    assert pol.control_period == 0.01 and pol.algo == algo
+    rows, kept = run_benchmark([str(out)], ["thesis-6"], [0], keep="thesis-6", progress=False)
+    assert len(rows) == 1 and rows[0]["control_period"] == 0.01
+    assert rows[0]["policy"] == algo and set(kept) == {algo}
+    tr = kept[algo]
+    assert tr.t[1] == pytest.approx(1e-3)  # scored on the 1 ms grid
+    n = (len(tr.u) - 1) // 10 * 10
+    held = tr.u[:n].reshape(-1, 10)  # the voltage changes only every 10 ms
+    assert np.all(held == held[:, :1])
+    assert math.isfinite(rows[0]["rms_error"])
+
+
+def test_residual_agent_acts_the_same_in_benchmark_as_in_training(tmp_path):
+    from stable_baselines3.common.vec_env import VecNormalize  # noqa: F401 - pickled class
+
+    from train.agent import AgentPolicy
+
+    out = _train("sac", tmp_path / "res", residual=True, steps=500)
+    pol = AgentPolicy(out, which="final")
+    assert pol.residual is not None
+    # training-side: the residual wrapper env, actions from the same network and normalisation
+    env = make_env("pma_gym/PMAJoint-v0", "thesis-7", 0.01, pol.residual)
+    obs, info = env.reset(seed=0)
+    ys = []
+    for _ in range(100):
+        a, _ = pol.model.predict(pol._normalize(obs), deterministic=True)
+        obs, r, te, tr, info = env.step(a)
+        ys.append(info["y"])
+        if te or tr:
+            break
+    # benchmark-side: the 1 ms env with the policy holding its correction
+    traj = rollout(gym.make("pma_gym/PMAJoint-v0", scenario="thesis-7", dt=1e-3), pol, seed=0)
+    np.testing.assert_allclose(np.array(ys), traj.y[10::10][: len(ys)], rtol=0, atol=1e-12)
+
+
+def test_saved_agent_gives_identical_numbers_twice_and_other_seeds_differ(tmp_path):
+    from pma_gym.benchmark import run_benchmark
+
+    out = _train("td3", tmp_path / "td3", steps=400)
+    a, _ = run_benchmark([str(out)], ["mismatch-mass-heavy"], [5], progress=False)
+    b, _ = run_benchmark([str(out)], ["mismatch-mass-heavy"], [5], progress=False)
+    c, _ = run_benchmark([str(out)], ["mismatch-mass-heavy"], [6], progress=False)
+    keys = ["rms_error", "rms_u", "total_variation_u", "stick_fraction"]
+    assert [a[0][k] for k in keys] == [b[0][k] for k in keys]
+    assert a[0]["rms_u"] != c[0]["rms_u"]  # the held-out scenario is drawn from the seed
