@@ -213,7 +213,7 @@ class PMAEnv(gym.Env):
             )
         u = min(max(float(a[0]), -self.u_max), self.u_max)
         u_prev, self._u = self._u, u
-        post = None
+        post, before = None, self.state
         if self._kern is not None:  # the same model, compiled (pma_gym.model.fast)
             p, z, zdot = self._kern.step(*self.state, u, self._table, 0, self.dt, self.substeps,
                                          self._karnopp)
@@ -234,6 +234,11 @@ class PMAEnv(gym.Env):
             stuck = reason is None and bool(self.plant.stuck(*self.state, self.params))
             if stuck:  # the stick phase holds the load: report the velocity as the model holds it
                 self.state = (self.state[0], self.state[1], 0.0)
+        if reason is not None and not all(map(math.isfinite, self.state)):
+            # the step diverged (e.g. vacuum under the thesis valve, or past the straight joint):
+            # never hand back NaN; each non-finite entry keeps its value from before the step
+            self.state = tuple(v if math.isfinite(v) else w for v, w in zip(self.state, before, strict=True))
+            stuck, post, reason = False, None, self._termination_reason() or reason
         obs, info = self._observe(stuck, reason, post)
         w_e, w_u, w_du = self.weights
         err = info["error"] / self._scale[5]
@@ -315,6 +320,8 @@ class PMAEnv(gym.Env):
             zddot = float(self.plant.acceleration(p, z, zdot, self.params)) if finite else 0.0
         else:
             zddot, y, ydot = post
+        if reason is not None and not math.isfinite(zddot):  # past the range (Fext undefined): no NaN
+            zddot = 0.0
         c, span, s1, s2, s3, se = self._scale
         error = float(y - ref_out[0])
         raw = ((p - P_CENTRE) / P_SPAN, (y - c) / span, ydot / s1, error / se,
