@@ -85,13 +85,13 @@ def check_episode(env_cls, friction, valve, backend, episode) -> None:
             assert np.all(np.isfinite(obs)) and env.observation_space.contains(obs)
             assert np.isfinite(reward)
             assert abs(info["u"]) <= env.u_max  # clipped, as documented
+            assert all(np.isfinite(info[k]) for k in ("p", "z", "zdot", "zddot", "y", "error"))  # never NaN
             if terminated:
                 assert info["termination_reason"] in REASONS
                 event(f"terminated: {info['termination_reason']}")
                 return
             assert "termination_reason" not in info
-            # a running episode has a finite state strictly inside the working range
-            assert all(np.isfinite((info["p"], info["z"], info["zdot"], info["y"], info["error"])))
+            # a running episode has a state strictly inside the working range
             par = env.params
             upper = par.z0 if env.plant_kind == "joint" else par.z_upper
             assert par.z_min < info["z"] < upper
@@ -127,3 +127,28 @@ def test_full_voltage_ends_with_a_reason(env_cls, u, valve):
         if terminated or truncated:
             break
     assert terminated and info["termination_reason"] in REASONS
+
+
+@pytest.mark.parametrize("env_cls", [PMALengthEnv, PMAJointEnv])
+def test_a_diverged_step_hands_back_the_last_finite_state(env_cls):
+    """The thesis valve can empty the muscle to vacuum, where p**a4 is NaN: the episode ends
+    with ``non_finite_state`` and obs and info hold the last finite state, not NaN."""
+    env = env_cls(scenario="random", valve="thesis")
+    found = 0
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        for seed in range(200):
+            env.reset(seed=seed)
+            u = np.random.default_rng(seed).uniform(-5.0, 5.0)
+            for _ in range(9000):
+                obs, reward, terminated, truncated, info = env.step(np.array([u]))
+                if terminated or truncated:
+                    break
+            if terminated and info["termination_reason"] == "non_finite_state":
+                found += 1
+                assert np.all(np.isfinite(obs)) and np.isfinite(reward)
+                assert all(np.isfinite(info[k]) for k in ("p", "z", "zdot", "zddot", "y", "error"))
+                assert info["p"] >= 0.0 and env.params.z_min < info["z"]
+                if found == 3:
+                    break
+    assert found, "no diverging episode in 200 seeds: the test lost its subject"
