@@ -107,6 +107,15 @@ def test_sign_conventions(u, p):
     assert physical_mass_flow(-2 * u, p, P) == pytest.approx(2 * exhaust, rel=1e-12, abs=1e-300)
 
 
+@given(p=st.floats(P0 * 1.0001, PS * 0.9999))
+def test_monotone_in_u_between_p0_and_ps(p):
+    """SPEC 4: the valve map is monotone in U on each side of zero (so it can be inverted)."""
+    u = np.linspace(-5.0, 5.0, 201)
+    mdot = physical_mass_flow(u, p, P)
+    assert np.all(np.diff(mdot) > 0)
+    assert mdot[100] == 0.0
+
+
 def test_batches_broadcast():
     u = np.array([[1.0], [-1.0]])
     p = np.array([P0, 2e5, PS])
