@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from pma_gym.model.load import joint_external_force, joint_length, vertical_load_force
+from pma_gym.model.load import joint_angle, joint_external_force, joint_length, vertical_load_force
 from pma_gym.model.plant import equilibrium_pressure
 from pma_gym.params import ATM, PARAM_NAMES, PMAParams
 from pma_gym.references import Constant, Reference, Sinusoid, random_smooth
@@ -114,6 +114,30 @@ class Scenario:
                     f"Scenario {self.name!r}: schedule step at t = {step.t!r} s: {exc}"
                 ) from None
         check_initial_length(self.z_init, self.plant, p, f"Scenario.z_init ({self.name!r})")
+        self._check_reference(p)
+
+    def _check_reference(self, p: PMAParams) -> None:
+        """The reference must be finite and stay inside the working range over the episode
+        (sampled on a 1 ms grid; SPEC 1.2-1.3): a wrong unit (mm for m, degrees for rad) fails here."""
+        t = np.linspace(0.0, self.duration, int(min(self.duration * 1000, 100_000)) + 1)
+        y = np.broadcast_to(np.asarray(self.reference(t)[0], dtype=float), t.shape)
+        if not np.all(np.isfinite(y)):
+            raise ValueError(f"Scenario {self.name!r}: reference not finite on [0, {self.duration!r}] s "
+                             "(all values must be finite numbers)")
+        lo, hi = float(y.min()), float(y.max())
+        if self.plant == "length":
+            ok = float(p.z_min) < lo and hi < float(p.z_upper)
+            allowed = f"({float(p.z_min):g}, {float(p.z_upper):g}) m"
+        else:  # alpha = 0 at z0, alpha(z_min) at full contraction (4.42)
+            alpha_max = float(joint_angle(p.z_min, p))
+            ok = 0.0 < lo and hi < alpha_max
+            allowed = f"(0, {alpha_max:.4g}) rad, i.e. lengths in (z_min, z0)"
+        if not ok:
+            unit = "m" if self.plant == "length" else "rad"
+            raise ValueError(
+                f"Scenario {self.name!r}: its reference spans [{lo:g}, {hi:g}] {unit}, outside the working "
+                f"range of the {self.plant} plant {allowed}"
+            )
 
     def initial_params(self, base: PMAParams | None = None) -> PMAParams:
         """Parameters at t = 0: ``base`` (default: Table 4.1) with this scenario's overrides."""

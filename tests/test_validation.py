@@ -276,6 +276,33 @@ def test_scenario_initial_state_needs_negative_pressure():
         _scenario(params={"K": 1000.0})
 
 
+@pytest.mark.parametrize(
+    "plant, reference, fragments",
+    [
+        # a length in millimetres instead of metres
+        ("length", Constant(60.0), ["reference spans [60, 60] m", "(0.052, 0.0877572) m"]),
+        ("length", Sinusoid(0.06, 0.03), ["reference spans [0.03, 0.09] m", "working range"]),
+        # an angle in degrees instead of radians; alpha(z_min) = 1.505 rad (SPEC 1.3)
+        ("joint", Constant(60.0), ["reference spans [60, 60] rad", "(0, 1.505) rad"]),
+        ("joint", Sinusoid(1.1, 0.5), ["reference spans [0.6, 1.6] rad", "(0, 1.505) rad"]),
+        ("joint", Constant(-0.2), ["reference spans [-0.2, -0.2] rad", "(0, 1.505) rad"]),
+    ],
+)
+def test_scenario_reference_outside_working_range(plant, reference, fragments):
+    with raises("Scenario 's'", *fragments):
+        _scenario(plant=plant, reference=reference)
+
+
+def test_scenario_reference_not_finite():
+    class Broken(Constant):
+        def __call__(self, t):
+            y, *rest = super().__call__(t)
+            return (np.where(np.asarray(t) > 4.0, np.nan, y), *rest)
+
+    with raises("Scenario 's'", "reference not finite", "9.0"):
+        _scenario(reference=Broken(0.06))
+
+
 # ---------------------------------------------------------------- RandomScenario / get_scenario
 @pytest.mark.parametrize(
     "kwargs, fragments",
