@@ -29,6 +29,42 @@ OBS_NAMES = (
 )
 
 
+def _bound(v: float) -> float:
+    """``np.clip(np.nan_to_num(v, nan=0, posinf=B, neginf=-B), -B, B)`` on one float, B = OBS_BOUND."""
+    if v != v:
+        return 0.0
+    return min(max(v, -OBS_BOUND), OBS_BOUND)
+
+
+def observation_entries(
+    p: float, y: float, ydot: float, error: float, r0: float, r1: float, r2: float, r3: float, u: float,
+    scale: tuple, u_max: float,
+) -> tuple:
+    """The observation (``OBS_NAMES``) before the cast to float32: scaled, clipped to the Box.
+
+    Plain float arithmetic, so the batched env compiles this same function with numba.
+    """
+    c, span, s1, s2, s3, se = scale
+    return (
+        _bound((p - P_CENTRE) / P_SPAN), _bound((y - c) / span), _bound(ydot / s1), _bound(error / se),
+        _bound((r0 - c) / span), _bound(r1 / s1), _bound(r2 / s2), _bound(r3 / s3), _bound(u / u_max),
+    )
+
+
+def step_reward(
+    error: float, u: float, u_prev: float, terminated: bool, steps_left: int, scale: tuple, u_max: float,
+    weights: tuple, penalty: float,
+) -> float:
+    """-(w_e*(e/e_scale)^2 + w_u*(U/u_max)^2 + w_du*((U - U_prev)/u_max)^2), minus the termination
+    penalty per control step left (see the env docstrings). ``error`` is ``info["error"]``."""
+    w_e, w_u, w_du = weights
+    err = error / scale[5]
+    reward = -(w_e * err**2 + w_u * (u / u_max) ** 2 + w_du * ((u - u_prev) / u_max) ** 2)
+    if terminated:
+        reward -= penalty * steps_left
+    return reward
+
+
 def _positive(name: str, value: Any, integer: bool = False) -> None:
     ok = isinstance(value, (int, np.integer)) if integer else isinstance(value, (int, float, np.number))
     if not ok or isinstance(value, bool) or not np.isfinite(value) or value <= 0:
@@ -240,13 +276,10 @@ class PMAEnv(gym.Env):
             self.state = tuple(v if math.isfinite(v) else w for v, w in zip(self.state, before, strict=True))
             stuck, post, reason = False, None, self._termination_reason() or reason
         obs, info = self._observe(stuck, reason, post)
-        w_e, w_u, w_du = self.weights
-        err = info["error"] / self._scale[5]
-        reward = -(w_e * err**2 + w_u * (u / self.u_max) ** 2 + w_du * ((u - u_prev) / self.u_max) ** 2)
         terminated = reason is not None
         self._terminated, self._reason = terminated, reason
-        if terminated:
-            reward -= self.termination_penalty * (self._n_steps - self._k + 1)
+        reward = step_reward(info["error"], u, u_prev, terminated, self._n_steps - self._k + 1, self._scale,
+                             self.u_max, self.weights, self.termination_penalty)
         truncated = not terminated and self._k >= self._n_steps
         if self.render_mode == "human":
             self.render()
@@ -322,14 +355,8 @@ class PMAEnv(gym.Env):
             zddot, y, ydot = post
         if reason is not None and not math.isfinite(zddot):  # past the range (Fext undefined): no NaN
             zddot = 0.0
-        c, span, s1, s2, s3, se = self._scale
         error = float(y - ref_out[0])
-        raw = ((p - P_CENTRE) / P_SPAN, (y - c) / span, ydot / s1, error / se,
-               (ref_out[0] - c) / span, ref_out[1] / s1, ref_out[2] / s2, ref_out[3] / s3,
-               self._u / self.u_max)
-        # np.clip(np.nan_to_num(raw, nan=0, posinf=B, neginf=-B), -B, B), on floats
-        obs = np.array([v if -OBS_BOUND <= v <= OBS_BOUND else
-                        (0.0 if v != v else (OBS_BOUND if v > 0 else -OBS_BOUND)) for v in raw],
+        obs = np.array(observation_entries(p, y, ydot, error, *ref_out, self._u, self._scale, self.u_max),
                        dtype=np.float32)
         info = {
             "t": t, "p": p, "z": z, "zdot": zdot, "zddot": zddot if not stuck else 0.0,

@@ -92,12 +92,12 @@ class PMAVectorEnv(VectorEnv):
         if render_mode is not None:
             raise ValueError(f"render_mode = {render_mode!r}; the vector env does not render (use None)")
         env_kwargs.pop("max_episode_steps", None)  # make_vec passes the spec's; episodes end by scenario
-        try:
-            mode = AutoresetMode(autoreset_mode)
-        except ValueError:
+        names = {m.name.lower(): m for m in AutoresetMode} | {m.value: m for m in AutoresetMode}
+        mode = autoreset_mode if isinstance(autoreset_mode, AutoresetMode) else names.get(autoreset_mode)
+        if mode is None:
             raise ValueError(
-                f"autoreset_mode = {autoreset_mode!r}; valid are {[m.value for m in AutoresetMode]}"
-            ) from None
+                f"autoreset_mode = {autoreset_mode!r}; valid are {sorted(names)} or a gymnasium AutoresetMode"
+            )
         n = int(num_envs)
         scen_list = self._scenario_list(scenario, n, "scenario")
         proto_cls = _ENV_CLASSES[plant]
@@ -140,6 +140,10 @@ class PMAVectorEnv(VectorEnv):
         self._friction_names = np.full(n, None, dtype=object)
         self._scenario_names = np.full(n, None, dtype=object)
         self._ref = BatchedReference(n)
+        self._ref_len = np.zeros((4, n))
+        self._ref_len_version: tuple = (-1, -1)
+        self._table_version = 0
+        self._geometry = [fast.PAR_FIELDS.index("L"), fast.PAR_FIELDS.index("z0")]
         self._p, self._z, self._zdot = np.zeros(n), np.full(n, 0.065), np.zeros(n)
         self._u = np.zeros(n)
         self._k = np.zeros(n, dtype=np.int64)
@@ -163,8 +167,11 @@ class PMAVectorEnv(VectorEnv):
 
     def _set_params(self, i: int, params: Any) -> None:
         self._params[i] = params
+        old = self._table[self._geometry, i].copy()
         fast.pack_params(params, self._table[:, i])
         self._params_info = None
+        if not np.array_equal(old, self._table[self._geometry, i]):
+            self._table_version += 1  # the joint geometry (L, z0) that maps references changed
 
     def _reset_env(self, i: int, seed: int | None, options: dict) -> None:
         """Reset env i exactly as ``PMAEnv.reset`` does (it runs the single env's own ``_start``)."""
@@ -227,6 +234,54 @@ class PMAVectorEnv(VectorEnv):
                                               self.substeps)
             self._p, self._z, self._zdot = (np.asarray(v, dtype=float) for v in (p, z, zdot))
 
+    def _patch_diverged(self, code, stuck, zddot, y, ydot, before) -> None:
+        """As ``PMAEnv.step``: an ended env whose state is not finite keeps, entry by entry, its
+        values from before the step; reason, output and acceleration follow from that state."""
+        with np.errstate(all="ignore"):
+            bad = (code != 0) & ~(np.isfinite(self._p) & np.isfinite(self._z) & np.isfinite(self._zdot))
+            if not bad.any():
+                return
+            ix = np.flatnonzero(bad)
+            for arr, old in zip((self._p, self._z, self._zdot), before, strict=True):
+                sub = arr[ix]
+                arr[ix] = np.where(np.isfinite(sub), sub, old[ix])
+            p, z, zdot = self._p[ix], self._z[ix], self._zdot[ix]
+            par = fast.par_columns(self._table[:, ix])
+            above = np.where(z >= par.z_upper, 4, 0)
+            if self._joint:
+                above = np.where(z >= par.z0, 3, above)
+            in_range = np.where(z <= par.z_min, 2, above)
+            code[ix] = np.where(in_range != 0, in_range, code[ix])
+            stuck[ix] = False
+            if self._joint:
+                zz = np.minimum(z, par.z0)
+                y[ix] = np.nan_to_num(joint_angle(zz, par))
+                ydot[ix] = np.nan_to_num(joint_angle_rate(zz, zdot, par))
+            else:
+                y[ix], ydot[ix] = z, zdot
+            f_net = self._plant.net_force(p, z, par)
+            s = karnopp_stuck(zdot, f_net, par) & self._is_karnopp[ix]
+            acc = np.where(s, 0.0, f_net - par.C * zdot) / par.ms  # Plant.acceleration
+            zddot[ix] = np.where(code[ix] == 1, 0.0, acc)
+
+    def _references(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Reference of every env at its time, in output and in length units, each (4, N)."""
+        ref_out = self._ref(t)
+        if not self._joint:
+            return ref_out, ref_out
+        if self._ref_len_version != (self._ref.version, self._table_version):
+            self._ref_len = np.stack(angle_to_length_derivatives(*ref_out, self._cols))  # static rows
+            self._ref_len_version = (self._ref.version, self._table_version)
+            return ref_out, self._ref_len.copy()
+        ref_len = self._ref_len.copy()
+        dyn = self._ref.dynamic
+        if dyn.size == self.num_envs:
+            ref_len[:] = angle_to_length_derivatives(*ref_out, self._cols)
+        elif dyn.size:
+            geom = fast.par_columns(self._table[:, dyn])
+            ref_len[:, dyn] = angle_to_length_derivatives(*ref_out[:, dyn], geom)
+        return ref_out, ref_len
+
     def _post(self, ix: Any, at_reset: np.ndarray) -> tuple[np.ndarray, ...]:
         """Termination code, stick, zddot, y, ydot for envs ``ix`` (zdot zeroed in stick, in place)."""
         p, z, zdot = self._p[ix], self._z[ix], self._zdot[ix]
@@ -264,30 +319,47 @@ class PMAVectorEnv(VectorEnv):
                 y = np.where(bad, np.nan_to_num(y), y)
                 ydot = np.where(bad, np.nan_to_num(ydot), ydot)
             else:
-                y, ydot = z, zdot
+                y, ydot = z.copy(), zdot.copy()
         return code, stuck, zddot, np.asarray(y, dtype=float), np.asarray(ydot, dtype=float)
 
-    def _observe(self, ix: Any, at_reset: np.ndarray) -> tuple[np.ndarray, dict, np.ndarray, np.ndarray]:
-        """Observation and info of envs ``ix``; also the termination code and the info error."""
+    def _observe(
+        self, ix: Any, at_reset: np.ndarray, before: tuple | None = None
+    ) -> tuple[np.ndarray, dict, np.ndarray, np.ndarray]:
+        """Observation and info of envs ``ix``; also the termination code and the info error.
+
+        ``before``: the full state arrays before the step; an env whose step diverged gets its last
+        finite state back, as the single env does.
+        """
         code, stuck, zddot, y, ydot = self._post(ix, at_reset)
-        k = self._k[ix]
-        t = k * self.dt
-        ref_out = self._ref(t, ix)
-        if self._joint:
-            par = self._cols if isinstance(ix, slice) else fast.par_columns(self._table[:, ix])
-            ref_len = np.stack(angle_to_length_derivatives(*ref_out.T, par), axis=1)
-        else:
-            ref_len = ref_out
+        if before is not None:
+            self._patch_diverged(code, stuck, zddot, y, ydot, before)
+        ended = code != 0
+        if ended.any():  # past the range (Fext undefined): no NaN, as the single env
+            zddot[ended & ~np.isfinite(zddot)] = 0.0
+        t_all = self._k * self.dt
+        ref_out, ref_len = self._references(t_all)
+        t = t_all if isinstance(ix, slice) else t_all[ix]
+        if not isinstance(ix, slice):
+            ref_out, ref_len = ref_out[:, ix], ref_len[:, ix]
         p, z, zdot, u = self._p[ix], self._z[ix], self._zdot[ix], self._u[ix]
         c, span, s1, s2, s3, se = self._scale
+        raw = np.empty((9, p.shape[0]))
         with np.errstate(all="ignore"):
-            error = y - ref_out[:, 0]
-            raw = np.stack(
-                [(p - P_CENTRE) / P_SPAN, (y - c) / span, ydot / s1, error / se,
-                 (ref_out[:, 0] - c) / span, ref_out[:, 1] / s1, ref_out[:, 2] / s2, ref_out[:, 3] / s3,
-                 u / self.u_max], axis=1)
-        obs = np.clip(np.nan_to_num(raw, nan=0.0, posinf=OBS_BOUND, neginf=-OBS_BOUND),
-                      -OBS_BOUND, OBS_BOUND).astype(np.float32)
+            error = np.subtract(y, ref_out[0])
+            np.subtract(p, P_CENTRE, out=raw[0])
+            raw[0] /= P_SPAN
+            np.subtract(y, c, out=raw[1])
+            raw[1] /= span
+            np.divide(ydot, s1, out=raw[2])
+            np.divide(error, se, out=raw[3])
+            np.subtract(ref_out[0], c, out=raw[4])
+            raw[4] /= span
+            np.divide(ref_out[1:4], np.array([[s1], [s2], [s3]]), out=raw[5:8])
+            np.divide(u, self.u_max, out=raw[8])
+            np.nan_to_num(raw, copy=False, nan=0.0, posinf=OBS_BOUND, neginf=-OBS_BOUND)
+            np.clip(raw, -OBS_BOUND, OBS_BOUND, out=raw)
+        obs = raw.T.astype(np.float32, order="C")
+        ref_out, ref_len = ref_out.T, ref_len.T
         error = np.where(np.isfinite(error), error, 0.0)
         m = p.shape[0]
         true = self._true if m == self.num_envs else np.ones(m, dtype=bool)
@@ -331,15 +403,18 @@ class PMAVectorEnv(VectorEnv):
             options["scenario"] = self._scenario_list(options["scenario"], n, "options['scenario']")
         if "state" in options:
             st = options["state"]
-            arr = np.asarray(st, dtype=float) if not isinstance(st, (list, tuple)) or len(st) != n else None
-            if arr is not None and arr.shape == (3,):
-                options["state"] = [st] * n
-            elif arr is not None and arr.shape != (n, 3):
+            try:
+                arr = np.asarray(st, dtype=float)
+            except (TypeError, ValueError):
+                arr = np.empty(0)
+            if arr.shape == (3,):
+                options["state"] = [tuple(arr)] * n
+            elif arr.shape == (n, 3):
+                options["state"] = [tuple(row) for row in arr]
+            else:
                 raise ValueError(
                     f"options['state'] = {st!r} must be (p, z, zdot) or one per env, shape ({n}, 3)"
                 )
-            elif arr is not None:
-                options["state"] = list(arr)
         if mask is None:
             mask = np.ones(n, dtype=bool)
         else:
@@ -413,6 +488,7 @@ class PMAVectorEnv(VectorEnv):
             saved = (self._p[rix].copy(), self._z[rix].copy(), self._zdot[rix].copy())
         u_prev = self._u.copy()
         self._u = u
+        before = (self._p.copy(), self._z.copy(), self._zdot.copy())
         self._physics(u)
         if any_reset:
             self._p[rix], self._z[rix], self._zdot[rix] = saved
@@ -420,7 +496,7 @@ class PMAVectorEnv(VectorEnv):
         else:
             self._k += 1
         self._apply_schedules(self._k * self.dt)  # as the single env: info at t shows params from t on
-        obs, info, code, error = self._observe(slice(None), resetting)
+        obs, info, code, error = self._observe(slice(None), resetting, before)
         w_e, w_u, w_du = self._proto.weights
         err = error / self._scale[5]
         reward = -(w_e * err**2 + w_u * (u / self.u_max) ** 2 + w_du * ((u - u_prev) / self.u_max) ** 2)
@@ -437,7 +513,7 @@ class PMAVectorEnv(VectorEnv):
             dix = np.flatnonzero(done)
             final_obs = np.full(n, None, dtype=object)
             for i in dix:
-                final_obs[i] = obs[i]
+                final_obs[i] = obs[i].copy()
             final_info = self._scatter_info(self._take_info(info, dix), dix)
             for i in dix:
                 self._reset_env(int(i), None, {})

@@ -7,11 +7,11 @@ evaluated by the reference classes themselves (their parameters broadcast), so t
 copy of the reference formulas. The sum runs kind by kind in the order Constant, SmoothStep,
 Sinusoid, which is the order of ``random_smooth`` and the thesis references; other orders agree
 to rounding. References of any other class are evaluated one by one.
+
+The terms of a kind are summed left to right after the constants, as ``Sum`` does.
 """
 
 from __future__ import annotations
-
-from typing import Any
 
 import numpy as np
 
@@ -43,19 +43,30 @@ def flatten(ref: Reference) -> list[Reference] | None:
 
 
 class BatchedReference:
-    """N references, one per env; ``__call__(t, ix)`` gives ``(len(ix), 4)`` values."""
+    """N references, one per env; ``__call__(t)`` gives their values as a ``(4, N)`` array.
+
+    Constant terms are summed once when an env's reference is set; the time-dependent kinds are
+    evaluated each call on the envs that have them (``dynamic``), through batched reference
+    objects built once per change.
+    """
 
     def __init__(self, n: int) -> None:
         self.n = n
         self.refs: list[Reference | None] = [None] * n
         self.params: dict[type, np.ndarray] = {k: np.empty((len(f), n, 0)) for k, (f, _) in _KINDS.items()}
+        self.const = np.zeros((4, n))
         self.other: set[int] = set()
+        self.version = 0  # bumped whenever a reference changes
+        self._built = -1
+        self._batched: list[tuple[np.ndarray, Reference, int]] = []
+        self.dynamic = np.zeros(0, dtype=np.int64)
 
     def set(self, i: int, ref: Reference) -> None:
         """Make env ``i`` follow ``ref``."""
         if self.refs[i] is ref:
             return
         self.refs[i] = ref
+        self.version += 1
         terms = flatten(ref)
         if terms is None:
             self.other.add(i)
@@ -72,25 +83,42 @@ class BatchedReference:
             arr[:, i, :] = np.asarray(neutral)[:, None]
             for j, term in enumerate(mine):
                 arr[:, i, j] = [float(getattr(term, f)) for f in fields]
+        level = 0.0
+        for term in terms:
+            if type(term) is Constant:
+                level = level + float(term.value)  # Constant(v)(t) = v + 0*t = v, summed in order
+        self.const[:, i] = (level, 0.0, 0.0, 0.0)
 
-    def __call__(self, t: np.ndarray, ix: Any = slice(None)) -> np.ndarray:
-        """References of envs ``ix`` at their times ``t`` (same length): array (len, 4)."""
-        t = np.asarray(t, dtype=float)
-        out = np.zeros((4, t.shape[0]))
-        tc = t[:, None]
-        for kind, (fields, _) in _KINDS.items():
+    def _build(self) -> None:
+        self._batched = []
+        dyn = np.zeros(self.n, dtype=bool)
+        for kind, (fields, neutral) in _KINDS.items():
             arr = self.params[kind]
-            if arr.shape[2] == 0:
+            if kind is Constant or arr.shape[2] == 0:
                 continue
-            sub = arr[:, ix, :]
-            vals = kind(**dict(zip(fields, sub, strict=True)))(tc)
+            has = np.any(arr != np.asarray(neutral)[:, None, None], axis=(0, 2))
+            rows = np.flatnonzero(has)
+            if rows.size:
+                sub = arr[:, rows, :]
+                self._batched.append((rows, kind(**dict(zip(fields, sub, strict=True))), sub.shape[2]))
+                dyn[rows] = True
+        dyn[list(self.other)] = True
+        self.dynamic = np.flatnonzero(dyn)
+        self._built = self.version
+
+    def __call__(self, t: np.ndarray) -> np.ndarray:
+        """References of all envs at their times ``t`` (shape (N,)): array (4, N)."""
+        if self._built != self.version:
+            self._build()
+        out = self.const.copy()
+        for rows, batched, m in self._batched:
+            vals = batched(t[rows, None])
             for d in range(4):
-                v = np.broadcast_to(vals[d], sub.shape[1:])
-                for j in range(sub.shape[2]):
-                    out[d] += v[:, j]
-        if self.other:
-            pos = np.arange(self.n)[ix]
-            for row, i in enumerate(pos):
-                if int(i) in self.other:
-                    out[:, row] = [float(v) for v in self.refs[int(i)](float(t[row]))]
-        return out.T
+                v = np.broadcast_to(vals[d], (rows.size, m))
+                acc = out[d, rows]
+                for j in range(m):
+                    acc = acc + v[:, j]
+                out[d, rows] = acc
+        for i in self.other:
+            out[:, i] = [float(v) for v in self.refs[i](float(t[i]))]
+        return out
