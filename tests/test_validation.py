@@ -480,6 +480,13 @@ def test_reset_state_outside_working_range(env_cls, z, edge):
         env_cls().reset(options={"state": (2e5, z, 0.0)})
 
 
+@pytest.mark.parametrize("env_cls", ENVS)
+@pytest.mark.parametrize("seed", ["abc", -1, 1.5, True])
+def test_reset_seed(env_cls, seed):
+    with raises("seed", repr(seed), "integer >= 0"):
+        env_cls().reset(seed=seed)
+
+
 def test_reset_option_scenario_for_other_plant():
     with raises("'thesis-2'", "'length'", "'joint'"):
         PMAJointEnv().reset(options={"scenario": "thesis-2"})

@@ -202,6 +202,10 @@ class PMAEnv(gym.Env):
 
     # ------------------------------------------------------------------ gym API
     def reset(self, *, seed: int | None = None, options: dict | None = None):
+        if seed is not None:
+            if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+                raise ValueError(f"seed = {seed!r} is not allowed; it must be None or an integer >= 0")
+            seed = int(seed)
         super().reset(seed=seed)
         if options is not None and not isinstance(options, dict):
             raise ValueError(f"reset options = {options!r} must be a dict or None")
