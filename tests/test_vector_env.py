@@ -259,3 +259,55 @@ def test_bad_actions_and_order() -> None:
         env.reset(options={"colour": 1})
     obs, r, *_ = env.step(np.array([[99.0], [-99.0]]))  # clipped to u_max, like the single env
     assert env._u.tolist() == [5.0, -5.0]
+
+
+# ---------------------------------------------------------------- SB3 adapter
+def test_sb3_adapter_matches_dummy_vec_env() -> None:
+    pytest.importorskip("stable_baselines3")
+    from stable_baselines3.common.env_util import make_vec_env
+
+    from pma_gym.envs.sb3 import make_sb3_vec_env
+    from train.wrappers import make_env
+
+    n, env_id = 3, "pma_gym/PMAJoint-v0"
+    ours = make_sb3_vec_env(env_id, n_envs=n, seed=4, scenario="random", control_period=0.01)
+    ref = make_vec_env(lambda: make_env(env_id, "random", 0.01), n_envs=n, seed=4)
+    assert ours.observation_space == ref.observation_space and ours.action_space == ref.action_space
+    assert np.allclose(ours.reset(), ref.reset(), rtol=1e-6, atol=1e-6)
+    rng = np.random.default_rng(0)
+    episodes = 0
+    for _ in range(400):
+        a = rng.uniform(-0.4, 0.4, (n, 1)).astype(np.float32)
+        o1, r1, d1, i1 = ours.step(a)
+        o2, r2, d2, i2 = ref.step(a)
+        assert np.allclose(o1, o2, rtol=1e-6, atol=1e-6) and np.allclose(r1, r2, rtol=1e-6)
+        assert np.array_equal(d1, d2)
+        for i in np.flatnonzero(d1):
+            episodes += 1
+            assert i1[i]["TimeLimit.truncated"] == i2[i]["TimeLimit.truncated"]
+            final1, final2 = i1[i]["terminal_observation"], i2[i]["terminal_observation"]
+            assert np.allclose(final1, final2, rtol=1e-6, atol=1e-6)
+            assert i1[i]["episode"]["l"] == i2[i]["episode"]["l"]
+            assert i1[i]["episode"]["r"] == pytest.approx(i2[i]["episode"]["r"], rel=1e-6)
+    assert episodes >= 1
+
+
+def test_sb3_ppo_and_sac_learn_on_the_batch() -> None:
+    pytest.importorskip("stable_baselines3")
+    import torch
+    from stable_baselines3 import PPO, SAC
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    from pma_gym.envs.sb3 import make_sb3_vec_env
+
+    torch.set_num_threads(1)
+    venv = VecNormalize(make_sb3_vec_env("pma_gym/PMALength-v0", n_envs=8, seed=0, scenario="random",
+                                         control_period=0.01))
+    model = PPO("MlpPolicy", venv, n_steps=128, batch_size=256, n_epochs=2, seed=0, device="cpu")
+    model.learn(2048)
+    assert model.num_timesteps >= 2048
+    assert len(model.ep_info_buffer) >= 1  # episodes ended and were logged (Monitor-style infos)
+    sac_env = make_sb3_vec_env("pma_gym/PMAJoint-v0", n_envs=4, seed=1, control_period=0.01)
+    sac = SAC("MlpPolicy", sac_env, learning_starts=64, batch_size=64, seed=0, device="cpu")
+    sac.learn(256)
+    assert sac.num_timesteps >= 256
