@@ -9,6 +9,7 @@ space (0) and how the episodes ended (per ``termination_reason``, truncations).
 
     python benchmarks/soak.py                     # 1e6 steps, the env's default backend
     python benchmarks/soak.py --steps 100000 --json soak.json
+    python benchmarks/soak.py --backend both --vector 64   # also both backends and the batched env
 """
 
 from __future__ import annotations
@@ -115,12 +116,62 @@ def soak_one(plant: str, friction: str, valve: str, backend: str | None, steps: 
     return out
 
 
+def soak_vector(plant: str, friction: str, valve: str, n_envs: int, steps: int, seed: int) -> dict:
+    """The same counts for the batched env (issue 5): ``steps`` plant-steps, ``n_envs`` at a time,
+    each plant with its own held random voltage (a fifth of them far out of range)."""
+    from pma_gym.envs.vector import PMAVectorEnv
+
+    rng = np.random.default_rng(seed)
+    out = {
+        "config": f"{plant}/{friction}/{valve}/vector{n_envs}",
+        "steps": 0, "episodes": n_envs, "exceptions": 0, "non_finite_obs": 0, "obs_outside_space": 0,
+        "non_finite_reward": 0, "ended": Counter(), "exception_examples": [],
+    }
+    venv = PMAVectorEnv(num_envs=n_envs, plant=plant, scenario="random", friction=friction, valve=valve)
+    venv.reset(seed=int(rng.integers(2**31)))
+    u_max = float(venv.single_action_space.high[0])
+    u = rng.uniform(-u_max, u_max, (n_envs, 1))
+    left = rng.integers(1, 400, n_envs)
+    while out["steps"] < steps:
+        renew = left <= 0
+        if renew.any():
+            k = int(renew.sum())
+            wild = rng.random(k) < 0.2
+            new = rng.uniform(-u_max, u_max, k)
+            n_wild = int(wild.sum())
+            new[wild] = rng.choice([-1.0, 1.0], n_wild) * 10.0 ** rng.uniform(0.8, 6.0, n_wild)
+            u[renew, 0] = new
+            left[renew] = rng.integers(1, 400, k)
+        left -= 1
+        try:
+            obs, reward, terminated, truncated, info = venv.step(u.astype(np.float32))
+        except Exception as exc:  # noqa: BLE001 - counting them is the point
+            out["exceptions"] += 1
+            if len(out["exception_examples"]) < 5:
+                out["exception_examples"].append("".join(traceback.format_exception_only(exc)).strip())
+            venv.reset(seed=int(rng.integers(2**31)))
+            continue
+        out["steps"] += n_envs
+        out["non_finite_obs"] += int((~np.isfinite(obs)).any(axis=1).sum())
+        out["obs_outside_space"] += int(sum(not venv.single_observation_space.contains(o) for o in obs))
+        out["non_finite_reward"] += int((~np.isfinite(reward)).sum())
+        if terminated.any():
+            out["ended"].update(str(r) for r in info["termination_reason"][terminated])
+        if (truncated & ~terminated).any():
+            out["ended"]["truncated"] += int((truncated & ~terminated).sum())
+        out["episodes"] += int((terminated | truncated).sum())
+    out["ended"]["running at the end"] += n_envs
+    return out
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--steps", type=int, default=1_000_000, help="total steps over all configurations")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--backend", default="default",
                     help="'default' (the env's choice), 'numba', 'numpy' or 'both' (if the env has backends)")
+    ap.add_argument("--vector", type=int, default=0, metavar="N",
+                    help="also soak the batched env with N plants per configuration (same step budget)")
     ap.add_argument("--json", help="also write the counts to this file")
     args = ap.parse_args(argv)
     if args.steps < 1:
@@ -137,7 +188,11 @@ def main(argv: list[str] | None = None) -> int:
     else:
         ap.error(f"--backend {args.backend!r}: valid are 'default', 'numba', 'numpy', 'both'")
 
+    if args.vector < 0:
+        ap.error(f"--vector = {args.vector}: must be an integer >= 0")
     configs = list(product(ENVS, FRICTIONS, VALVES, backends))
+    if args.vector:
+        configs += [(*c, "vector") for c in product(ENVS, FRICTIONS, VALVES)]
     per = -(-args.steps // len(configs))
     results, total = [], Counter()
     t0 = time.perf_counter()
@@ -145,7 +200,10 @@ def main(argv: list[str] | None = None) -> int:
         warnings.simplefilter("ignore", RuntimeWarning)  # overflow inside a diverging step
         for i, (plant, friction, valve, backend) in enumerate(configs):
             t1 = time.perf_counter()
-            r = soak_one(plant, friction, valve, backend, per, args.seed + i)
+            if backend == "vector":
+                r = soak_vector(plant, friction, valve, args.vector, per, args.seed + i)
+            else:
+                r = soak_one(plant, friction, valve, backend, per, args.seed + i)
             r["seconds"] = round(time.perf_counter() - t1, 2)
             results.append(r)
             for key in ("steps", "episodes", "exceptions", "non_finite_obs", "obs_outside_space",
