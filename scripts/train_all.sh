@@ -1,0 +1,39 @@
+#!/usr/bin/env bash
+# The trainings behind results/ and docs/benchmark/ (issue 4), exactly as run.
+#
+# They ran on the shared 2-core development machine, at most two at a time, each with a 24-minute
+# wall-clock budget (--max-minutes 24; the step budget --timesteps was never reached), one torch
+# thread each. To keep them immune to other people's uncommitted edits in the shared working tree
+# they ran from an export of a commit (git archive | tar -x -C /work/snap) with PYTHONPATH pointing
+# there; `python -m train ARGS` is `pma-gym train ARGS`. The revision is in each config.yml.
+#
+# Usage: scripts/train_all.sh [pair]   pair = 1 | 2 | 3 (default: all, pairs in sequence)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+TRAIN=${TRAIN:-pma-gym train}
+OUT=${OUT:-results}
+mkdir -p "$OUT/logs"
+
+pair1() {  # started 12:01-12:03 UTC
+  $TRAIN --algo ppo --env pma_gym/PMAJoint-v0 --timesteps 3000000 --seed 0 --out "$OUT/joint-ppo" \
+    --max-minutes 24 --hp eval_freq=50000 > "$OUT/logs/joint-ppo.log" 2>&1 &
+  $TRAIN --algo sac --env pma_gym/PMAJoint-v0 --residual --timesteps 500000 --seed 0 \
+    --out "$OUT/joint-sac-residual" --max-minutes 24 > "$OUT/logs/joint-sac-residual.log" 2>&1 &
+  wait
+}
+
+pair2() {  # SAC with fewer, smaller updates: the shared CPUs gave each run about a quarter of a core
+  $TRAIN --algo sac --env pma_gym/PMAJoint-v0 --timesteps 500000 --seed 0 --out "$OUT/joint-sac" \
+    --max-minutes 24 --hp train_freq=4 gradient_steps=1 batch_size=128 "policy_kwargs={net_arch: [64, 64]}" \
+    > "$OUT/logs/joint-sac.log" 2>&1 &
+  $TRAIN --algo ppo --env pma_gym/PMAJoint-v0 --residual --timesteps 3000000 --seed 0 \
+    --out "$OUT/joint-ppo-residual" --max-minutes 24 > "$OUT/logs/joint-ppo-residual.log" 2>&1 &
+  wait
+}
+
+case "${1:-all}" in
+  1) pair1 ;;
+  2) pair2 ;;
+  all) pair1; pair2 ;;
+  *) echo "usage: $0 [1|2|all]" >&2; exit 2 ;;
+esac
