@@ -5,7 +5,10 @@ both valves (x both backends with ``--backend both``), on the domain-randomised 
 thesis default scenarios, with random actions: i.i.d. uniform voltages, piecewise-constant
 voltages held for random times, and bursts of out-of-range values (clipped by the env). Reports
 exceptions (must be 0), non-finite observations (0), observations outside the observation
-space (0) and how the episodes ended (per ``termination_reason``, truncations).
+space (0) and how the episodes ended (per ``termination_reason``, truncations); and, per
+configuration, how far the muscle pressure left [p0, ps] (the physical valve keeps it there
+while the length is held, SPEC 4; a moving muscle compresses or expands the gas beyond it,
+and a scenario's step down of ps leaves the muscle above the new supply until it flows back).
 
     python benchmarks/soak.py                     # 1e6 steps, the env's default backend
     python benchmarks/soak.py --steps 100000 --json soak.json
@@ -76,6 +79,7 @@ def soak_one(plant: str, friction: str, valve: str, backend: str | None, steps: 
         "config": f"{plant}/{friction}/{valve}" + (f"/{backend}" if backend else ""),
         "steps": 0, "episodes": 0, "exceptions": 0, "non_finite_obs": 0, "obs_outside_space": 0,
         "non_finite_reward": 0, "ended": Counter(), "exception_examples": [],
+        "p_below_p0_max": 0.0, "p_above_ps_max": 0.0, "p_outside_steps": 0,
     }
     envs = {sc: ENVS[plant](scenario=sc, friction=friction, valve=valve, **extra)
             for sc in ("random", None)}
@@ -106,6 +110,11 @@ def soak_one(plant: str, friction: str, valve: str, backend: str | None, steps: 
             out["obs_outside_space"] += 1
         if not np.isfinite(reward):
             out["non_finite_reward"] += 1
+        below, above = env.params.p0 - info["p"], info["p"] - env.params.ps  # SPEC 4: [p0, ps]?
+        if below > 0 or above > 0:
+            out["p_outside_steps"] += 1
+            out["p_below_p0_max"] = max(out["p_below_p0_max"], float(below))
+            out["p_above_ps_max"] = max(out["p_above_ps_max"], float(above))
         if terminated:
             out["ended"][info.get("termination_reason", "terminated without a reason")] += 1
         elif truncated:
@@ -213,6 +222,9 @@ def main(argv: list[str] | None = None) -> int:
             print(f"{r['config']:32s} steps {r['steps']:8d}  episodes {r['episodes']:6d}  exceptions "
                   f"{r['exceptions']}  non-finite obs {r['non_finite_obs']}  outside space "
                   f"{r['obs_outside_space']}  [{ended}]  {r['seconds']:.1f} s", flush=True)
+            if "p_outside_steps" in r:
+                print(f"    pressure outside [p0, ps] in {r['p_outside_steps']} steps; at most "
+                      f"{r['p_below_p0_max']:.0f} Pa below p0, {r['p_above_ps_max']:.0f} Pa above ps")
             for ex in r["exception_examples"]:
                 print(f"    exception: {ex}")
     wall = time.perf_counter() - t0
