@@ -304,3 +304,35 @@ def test_physical_valve_cannot_hold_what_needs_subatmospheric_pressure():
     assert tr.terminated and tr.termination_reason == "length_below_min"
     assert 3.0 < tr.t[-1] < 6.0  # during the 0.5 kg window
     assert tr.p.min() >= P0 - 1e-6
+
+
+@pytest.mark.parametrize("u, p_start, steps", [(2.0, P0, 100), (5.0, 1.5e5, 20), (-3.0, PS * 0.99, 100),
+                                                (-0.5, 2.0e5, 100)])
+def test_env_pressure_matches_solve_ivp_at_held_length(u, p_start, steps):
+    """With the length held (stick), dp/dt = chi*R*T*mdot(p)/V(z) (4.6) with the SPEC 4 flow:
+    the env's RK4 at 1 ms against a tight scipy solve_ivp of the same ODE written out by hand."""
+    from scipy.integrate import solve_ivp
+
+    z = 0.065
+    vol = math.pi / 4 * 0.0145**2 * (z - z**3 / 0.152**2)  # V = a8*z - a9*z^3 (A.16)
+
+    def rhs(_t, y):
+        p = y[0]
+        if u > 0:  # supply -> muscle, or back when p > ps
+            m = _spec4(1e-7 * u, max(PS, p), min(PS, p)) * (1 if p < PS else -1)
+        else:  # muscle -> ambient, or in when p < p0
+            m = _spec4(1e-7 * -u, max(P0, p), min(P0, p)) * (-1 if p > P0 else 1)
+        return [1.26 * 287.0 * 298.0 * m / vol]
+
+    env = PMALengthEnv(valve="physical", friction="karnopp", params={"F_thr": 1e9, "zdot_thr": 10.0})
+    env.reset(seed=0, options={"state": (p_start, z, 0.0)})
+    ps_env = [p_start]
+    for _ in range(steps):
+        _, _, term, _, info = env.step(np.array([u]))
+        assert not term and info["z"] == z
+        ps_env.append(info["p"])
+    t_end = steps * 1e-3
+    ref = solve_ivp(rhs, (0.0, t_end), [p_start], t_eval=np.linspace(0.0, t_end, steps + 1), rtol=1e-11,
+                    atol=1e-6, method="LSODA")
+    assert ref.success
+    np.testing.assert_allclose(ps_env, ref.y[0], rtol=1e-6)
