@@ -157,3 +157,17 @@ def test_saved_agent_gives_identical_numbers_twice_and_other_seeds_differ(tmp_pa
     keys = ["rms_error", "rms_u", "total_variation_u", "stick_fraction"]
     assert [a[0][k] for k in keys] == [b[0][k] for k in keys]
     assert a[0]["rms_u"] != c[0]["rms_u"]  # the held-out scenario is drawn from the seed
+
+
+def test_batched_vector_env_trains_an_agent_the_benchmark_loads(tmp_path):
+    pytest.importorskip("pma_gym.envs.sb3")
+    from pma_gym.benchmark import run_benchmark
+    from train.train import run_training
+
+    out = run_training("ppo", "pma_gym/PMAJoint-v0", tmp_path / "b", timesteps=512, seed=1, vec_env="batched",
+                       overrides={**TINY["ppo"], **COMMON, "n_envs": 4}, progress_bar=False)
+    rows, _ = run_benchmark([str(out)], ["thesis-6"], [0], progress=False)
+    assert rows[0]["policy"] == "b" and math.isfinite(rows[0]["rms_error"])
+    with pytest.raises(ValueError, match="residual"):
+        run_training("ppo", "pma_gym/PMAJoint-v0", tmp_path / "c", timesteps=256, residual=True,
+                     vec_env="batched", overrides={**TINY["ppo"], **COMMON}, progress_bar=False)

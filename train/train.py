@@ -56,6 +56,8 @@ def build_vec_env(env_id: str, pipe: dict, n_envs: int, seed: int, scenario: Any
     from stable_baselines3.common.env_util import make_vec_env
 
     if vec_env == "batched":
+        if pipe.get("residual"):
+            raise ValueError("vec_env = 'batched' has no residual agent; use 'dummy' with --residual")
         try:
             from pma_gym.envs.sb3 import make_sb3_vec_env  # issue 5's batched adapter
         except ImportError as exc:
