@@ -138,6 +138,23 @@ def run_one(policy: Any, scenario: Any, seed: int) -> tuple[dict, Any]:
     return row, traj
 
 
+_WORKER_SPECS: dict[tuple[str, str], PolicySpec] = {}
+
+
+def _run_task(task: tuple[str, str, str, int, bool]) -> tuple[dict, Any]:
+    """One run (in any process): (policy spec, which, scenario, seed, keep trajectory) -> (row, traj)."""
+    spec_name, which, name, seed, want = task
+    spec = _WORKER_SPECS.get((spec_name, which))
+    if spec is None:
+        spec = _WORKER_SPECS[(spec_name, which)] = PolicySpec(spec_name, which)
+    scenario = resolve(name, seed)
+    t0 = time.perf_counter()
+    row, traj = run_one(spec.build(scenario), scenario, seed)
+    row.update(policy=spec.label, scenario=name, plant=scenario.plant, seed=seed,
+               control_period=spec.control_period, wall_s=time.perf_counter() - t0)
+    return row, (traj if want else None)
+
+
 def run_benchmark(
     policies: Sequence[str],
     scenarios: Sequence[str],
@@ -145,31 +162,48 @@ def run_benchmark(
     which: str = "best",
     keep: str | None = None,
     progress: bool = True,
+    jobs: int = 1,
 ) -> tuple[list[dict], dict[str, Any]]:
-    """All runs: ([row per run], {policy label: Trajectory on scenario ``keep``, first seed})."""
+    """All runs: ([row per run], {policy label: Trajectory on scenario ``keep``, first seed}).
+
+    ``jobs > 1`` spreads the runs over that many processes; the rows come back in plan order, and
+    every run is the same as in one process (each builds its policy and env from scratch).
+    """
     from tqdm import tqdm
 
+    if not (isinstance(jobs, int) and jobs >= 1):
+        raise ValueError(f"jobs = {jobs!r} is not allowed; it must be an integer >= 1")
     specs = [PolicySpec(p, which) for p in policies]
     labels = [s.label for s in specs]
     if len(set(labels)) != len(labels):
         raise ValueError(f"policies {list(policies)} give duplicate labels {labels}; rename a folder")
     plan = []
     for name in scenario_names(scenarios):
+        plant = resolve(name, int(seeds[0])).plant
         for spec in specs:
+            if not spec.applies_to(plant):
+                continue
             for seed in (seeds if seeded(name) else seeds[:1]):
-                plan.append((spec, name, int(seed)))
+                plan.append((spec.spec, which, name, int(seed), name == keep and int(seed) == int(seeds[0])))
+    bar = tqdm(total=len(plan), desc="benchmark", unit="run", disable=not progress)
+    results = []
+    if jobs == 1:
+        for task in plan:
+            results.append(_run_task(task))
+            bar.update()
+    else:
+        from concurrent.futures import ProcessPoolExecutor
+
+        with ProcessPoolExecutor(max_workers=jobs) as pool:
+            for res in pool.map(_run_task, plan):
+                results.append(res)
+                bar.update()
+    bar.close()
     rows, kept = [], {}
-    for spec, name, seed in tqdm(plan, desc="benchmark", unit="run", disable=not progress):
-        scenario = resolve(name, seed)
-        if not spec.applies_to(scenario.plant):
-            continue
-        t0 = time.perf_counter()
-        row, traj = run_one(spec.build(scenario), scenario, seed)
-        row.update(policy=spec.label, scenario=name, plant=scenario.plant, seed=seed,
-                   control_period=spec.control_period, wall_s=time.perf_counter() - t0)
+    for row, traj in results:
         rows.append(row)
-        if name == keep and spec.label not in kept:
-            kept[spec.label] = traj
+        if traj is not None:
+            kept[row["policy"]] = traj
     return rows, kept
 
 
@@ -361,6 +395,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--out", default="out/benchmark", help="output folder")
     p.add_argument("--quick", action="store_true", help=f"only {list(QUICK_SCENARIOS)}, one seed")
     p.add_argument("--no-plots", action="store_true")
+    p.add_argument("--jobs", type=int, default=1, help="worker processes (each run is independent)")
     p.add_argument("--no-progress", action="store_true")
     p.set_defaults(func=_run)
 
@@ -376,7 +411,8 @@ def _run(args: argparse.Namespace) -> int:
     keep = args.plot_scenario if args.plot_scenario in names else names[0]
     policies = list(args.baselines) + list(args.agent)
     t0 = time.perf_counter()
-    rows, kept = run_benchmark(policies, names, seeds, args.which, keep, progress=not args.no_progress)
+    rows, kept = run_benchmark(policies, names, seeds, args.which, keep, progress=not args.no_progress,
+                               jobs=args.jobs)
     wall = time.perf_counter() - t0
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
