@@ -336,3 +336,15 @@ def test_env_pressure_matches_solve_ivp_at_held_length(u, p_start, steps):
                     atol=1e-6, method="LSODA")
     assert ref.success
     np.testing.assert_allclose(ps_env, ref.y[0], rtol=1e-6)
+
+
+@pytest.mark.slow
+def test_reproduce_runs_with_the_physical_valve(tmp_path):
+    """``pma-gym reproduce --valve physical``: the thesis runs go through the physical valve."""
+    from pma_gym.reproduce import reproduce
+
+    res = reproduce(only=["6"], out=tmp_path, valve="physical", progress=False)
+    tr = res["trajectories"]["thesis-6"]
+    assert not tr.terminated and tr.p.min() >= P0
+    assert "--valve physical" in (tmp_path / "report.md").read_text()
+    assert 0.10 <= res["summaries"]["thesis-6"]["peak_error_1"] <= 0.16
