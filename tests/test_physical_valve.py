@@ -348,3 +348,26 @@ def test_reproduce_runs_with_the_physical_valve(tmp_path):
     assert not tr.terminated and tr.p.min() >= P0
     assert "--valve physical" in (tmp_path / "report.md").read_text()
     assert 0.10 <= res["summaries"]["thesis-6"]["peak_error_1"] <= 0.16
+
+
+@settings(max_examples=50, deadline=None)
+@given(
+    mdot=st.lists(st.floats(-3e-4, 3e-4), min_size=1, max_size=16),
+    p=st.floats(0.5 * P0, 1.2 * PS),
+)
+def test_flatness_inverse_of_the_physical_valve_on_batches(mdot, p):
+    """The controller's ``voltage_for_mass_flow(..., valve="physical")`` on a batch: finite, within
+    ±u_max, and where the flow is possible and unsaturated the valve gives back that mass flow."""
+    from baselines.flatness import voltage_for_mass_flow
+
+    mdot = np.array(mdot)
+    u = voltage_for_mass_flow(mdot, np.full_like(mdot, p), P, valve="physical", u_max=5.0)
+    assert u.shape == mdot.shape and np.all(np.isfinite(u)) and np.all(np.abs(u) <= 5.0)
+    back = physical_mass_flow(u, p, P)
+    possible = ((mdot > 0) & (p < PS)) | ((mdot < 0) & (p > P0))
+    exact = possible & (np.abs(u) < 5.0)
+    np.testing.assert_allclose(back[exact], mdot[exact], rtol=1e-9, atol=1e-15)
+    assert np.all(u[~possible] == 0.0)  # no voltage gives that flow: the valve stays shut
+    # saturated: the flow has the right sign and is the most the valve can give
+    sat = possible & (np.abs(u) == 5.0)
+    assert np.all(np.sign(back[sat]) == np.sign(mdot[sat])) and np.all(np.abs(back[sat]) <= np.abs(mdot[sat]))
