@@ -419,6 +419,12 @@ def test_env_params_wrong_type(env_cls):
 
 
 @pytest.mark.parametrize("env_cls", ENVS)
+def test_env_params_must_be_scalars(env_cls):
+    with raises("params ['K']", "arrays", "PMAVectorEnv"):
+        env_cls(params=PMAParams(K=np.array([40.0, 20.0])))
+
+
+@pytest.mark.parametrize("env_cls", ENVS)
 @pytest.mark.parametrize("name", ["error_weight", "effort_weight", "rate_weight", "termination_penalty"])
 @pytest.mark.parametrize("value", [-1.0, math.nan, "high"])
 def test_env_reward_weights(env_cls, name, value):

@@ -116,6 +116,12 @@ class PMAEnv(gym.Env):
         elif params is not None and not isinstance(params, PMAParams):
             raise ValueError(f"params must be a PMAParams or a dict of overrides, got {params!r}")
         self.base_params = params or PMAParams()
+        batched = sorted(k for k, v in self.base_params.as_dict().items() if np.ndim(v) != 0)
+        if batched:
+            raise ValueError(
+                f"params {batched} are arrays; the single env simulates one plant and needs a number "
+                "for each (for a batch of plants use pma_gym.envs.vector.PMAVectorEnv)"
+            )
         self.friction_arg, self.valve, self.integrator = friction, valve, integrator
         self.dt, self.substeps, self.u_max = float(dt), int(substeps), float(u_max)
         self.weights = (float(error_weight), float(effort_weight), float(rate_weight))
