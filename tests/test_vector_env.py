@@ -49,11 +49,14 @@ def _obs_close(a, b) -> bool:  # float32: one rounding step apart at most
     return np.allclose(a, b, rtol=1e-6, atol=1e-6)
 
 
+RTOL = {"rtol": 1e-12}  # the tolerance of non-exact comparisons
+
+
 def _close(a, b, exact: bool) -> bool:
     a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
     if exact:
         return np.array_equal(a, b, equal_nan=True)
-    return np.allclose(a, b, rtol=1e-12, atol=1e-300, equal_nan=True)
+    return np.allclose(a, b, rtol=RTOL["rtol"], atol=1e-300, equal_nan=True)
 
 
 def _assert_row(single_info: dict, vinfo: dict, i: int, exact: bool) -> None:
@@ -125,6 +128,21 @@ def test_batch_equals_single_envs_under_control(plant: str, backend: str) -> Non
 def test_batch_equals_single_envs_random_actions(plant: str, backend: str) -> None:
     ended = _run_side_by_side(plant, backend, 600, "random")
     assert ended >= 4  # random voltages leave the working range: terminations and autoresets
+
+
+@pytest.mark.parametrize("plant", ["length", "joint"])
+def test_batch_equals_single_envs_hybrid(plant: str, monkeypatch: pytest.MonkeyPatch) -> None:
+    """``backend="auto"`` on a large batch: numpy integrates, numba does the rest (1e-12)."""
+    if not fast.HAVE_NUMBA:
+        pytest.skip("numba not installed")
+    import pma_gym.envs.vector as vector
+
+    monkeypatch.setattr(vector, "AUTO_NUMPY_MIN_ENVS", 1)
+    # numpy's and libm's transcendental functions differ in the last bit; zddot = (F_net - C*zdot)/ms
+    # cancels to ~1e-4 of its terms, so it agrees to ~1e-12 * 1e4 here
+    monkeypatch.setitem(RTOL, "rtol", 1e-8)
+    assert PMAVectorEnv(2, plant=plant).backend == "numba+numpy-physics"
+    assert _run_side_by_side(plant, "auto", 400, "random") >= 2
 
 
 def test_backends_agree() -> None:

@@ -26,6 +26,7 @@ single env reset with seed ``s + i``. ``options`` as the single env's, where ``s
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from typing import Any
 
@@ -35,9 +36,10 @@ from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from pma_gym.envs.base import OBS_BOUND, P_CENTRE, P_SPAN, PMAEnv
+from pma_gym.envs.base import OBS_BOUND, P_CENTRE, P_SPAN, PMAEnv, observation_entries, step_reward
 from pma_gym.envs.joint import PMAJointEnv
 from pma_gym.envs.length import PMALengthEnv
+from pma_gym.envs.vector_kernels import finish_kernel
 from pma_gym.envs.vector_reference import BatchedReference
 from pma_gym.model import fast
 from pma_gym.model.friction import karnopp_stuck
@@ -46,9 +48,10 @@ from pma_gym.model.plant import Plant
 from pma_gym.params import PARAM_NAMES
 from pma_gym.scenarios import ScenarioSampler, get_scenario
 
-#: below this many envs ``backend="auto"`` uses numba (when installed), at or above it numpy,
-#: whose SIMD transcendental functions beat numba's scalar libm calls on large batches
-AUTO_NUMPY_MIN_ENVS = 512
+#: from this many envs on, ``backend="auto"`` integrates with numpy (``Plant.step`` on arrays:
+#: numpy's SIMD pow/arccos beat numba's scalar libm calls on large batches) and keeps numba for
+#: the rest of the step
+AUTO_NUMPY_MIN_ENVS = 2048
 
 _ENV_CLASSES: dict[str, type[PMAEnv]] = {"length": PMALengthEnv, "joint": PMAJointEnv}
 _REASON_CODE = {r: c for c, r in enumerate(fast.REASONS)}
@@ -69,8 +72,9 @@ class PMAVectorEnv(VectorEnv):
             sequence of N of them.
         autoreset_mode: ``"next_step"`` (default), ``"same_step"`` or ``"disabled"``
             (``gymnasium.vector.AutoresetMode`` values work too).
-        backend: ``"auto"`` (numba below ``AUTO_NUMPY_MIN_ENVS`` envs when installed, numpy
-            otherwise), ``"numba"`` or ``"numpy"``; they agree to rounding.
+        backend: ``"numba"`` (all compiled), ``"numpy"`` (no numba at all), or ``"auto"``:
+            numba when installed, with the integrator step in numpy from ``AUTO_NUMPY_MIN_ENVS``
+            envs on (``self.backend`` says which); they agree to rounding.
         **env_kwargs: the single env's arguments (friction, valve, dt, substeps, u_max,
             params, error_weight, effort_weight, rate_weight, termination_penalty, integrator).
     """
@@ -104,12 +108,14 @@ class PMAVectorEnv(VectorEnv):
         self._proto = proto_cls(scenario=scen_list[0], backend="numpy", **env_kwargs)
         self._sources = [get_scenario(s, plant) if s is not None else self._proto._scenario_arg
                          for s in scen_list]
-        backend = fast.resolve_backend(backend)
-        if backend == "auto":
-            backend = "numba" if fast.HAVE_NUMBA and n < AUTO_NUMPY_MIN_ENVS else "numpy"
-        self.backend = backend
-
+        fast.resolve_backend(backend)  # checks the name, and that numba is there if asked for
         pr = self._proto
+        compilable = pr.valve in ("thesis", "physical") and pr.integrator in ("rk4", "euler")
+        use_numba = compilable and (backend == "numba" or (backend == "auto" and fast.HAVE_NUMBA))
+        numpy_physics = not use_numba or (backend == "auto" and n >= AUTO_NUMPY_MIN_ENVS)
+        #: "numba", "numpy", or "numba+numpy-physics" (numpy's SIMD integrator step, numba for the rest)
+        self.backend = "numpy" if not use_numba else "numba+numpy-physics" if numpy_physics else "numba"
+
         self.num_envs = n
         self.plant_kind = plant
         self.render_mode = None
@@ -124,7 +130,9 @@ class PMAVectorEnv(VectorEnv):
         self._scale = pr._scale
         load = "joint" if self._joint else "vertical"
         self._plant = Plant(load=load, valve=pr.valve, friction=self._stick_test, integrator=pr.integrator)
-        self._kern = fast.kernels(load, pr.valve, pr.integrator) if backend == "numba" else None
+        self._kern = fast.kernels(load, pr.valve, pr.integrator) if use_numba else None
+        self._finish = finish_kernel(load, pr.valve, pr.integrator) if use_numba else None
+        self._numpy_physics = numpy_physics
 
         # per-env state
         self._rngs: list[np.random.Generator | None] = [None] * n
@@ -225,7 +233,7 @@ class PMAVectorEnv(VectorEnv):
         return dict(self._params_info)
 
     def _physics(self, u: np.ndarray) -> None:
-        if self._kern is not None:
+        if not self._numpy_physics:
             self._kern.step_batch(self._p, self._z, self._zdot, u, self._table, self.dt, self.substeps,
                                   self._is_karnopp)
         else:
@@ -341,7 +349,7 @@ class PMAVectorEnv(VectorEnv):
         t = t_all if isinstance(ix, slice) else t_all[ix]
         if not isinstance(ix, slice):
             ref_out, ref_len = ref_out[:, ix], ref_len[:, ix]
-        p, z, zdot, u = self._p[ix], self._z[ix], self._zdot[ix], self._u[ix]
+        p, u = self._p[ix], self._u[ix]
         c, span, s1, s2, s3, se = self._scale
         raw = np.empty((9, p.shape[0]))
         with np.errstate(all="ignore"):
@@ -361,11 +369,16 @@ class PMAVectorEnv(VectorEnv):
         obs = raw.T.astype(np.float32, order="C")
         ref_out, ref_len = ref_out.T, ref_len.T
         error = np.where(np.isfinite(error), error, 0.0)
+        info = self._build_info(ix, t, ref_out, ref_len, stuck, np.where(stuck, 0.0, zddot), y, error, code)
+        return obs, info, code, error
+
+    def _build_info(self, ix, t, ref_out, ref_len, stuck, zddot, y, error, code) -> dict[str, Any]:
+        p, z, zdot, u = self._p[ix], self._z[ix], self._zdot[ix], self._u[ix]
         m = p.shape[0]
         true = self._true if m == self.num_envs else np.ones(m, dtype=bool)
         info: dict[str, Any] = {
             "t": t, "p": p.copy(), "z": z.copy(), "zdot": zdot.copy(),
-            "zddot": np.where(stuck, 0.0, zddot), "y": y, "error": error,
+            "zddot": zddot, "y": y, "error": error,
             "ref": ref_len, "ref_output": ref_out,
             "params": self._params_dict(ix),
             "stick": stuck, "u": u.copy(), "friction": self._friction_names[ix].copy(),
@@ -381,7 +394,40 @@ class PMAVectorEnv(VectorEnv):
             reasons[ended] = [fast.REASONS[c] for c in code[ended]]
             info["termination_reason"] = reasons
             info["_termination_reason"] = ended
-        return obs, info, code, error
+        return info
+
+    def _finish_step(self, resetting: np.ndarray, before: tuple, u_prev: np.ndarray):
+        """The numba path of ``step`` after the physics: one kernel for stick, termination,
+        observation and reward of all envs (``vector_kernels``), then the rare diverged envs."""
+        n = self.num_envs
+        t = self._k * self.dt
+        ref_out, ref_len = self._references(t)
+        obs = np.empty((n, 9), dtype=np.float32)
+        reward, error, zddot, y = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
+        code = np.empty(n, dtype=np.int64)
+        stuck, terminated, truncated, bad = (np.empty(n, dtype=bool) for _ in range(4))
+        pr = self._proto
+        self._finish(self._p, self._z, self._zdot, self._table, self._is_karnopp, resetting, ref_out,
+                     self._u, u_prev, self._k, self._n_steps, self._scale, self.u_max, pr.weights,
+                     pr.termination_penalty, obs, reward, error, code, stuck, zddot, y, terminated,
+                     truncated, bad)
+        if bad.any():
+            ydot = np.zeros(n)
+            self._patch_diverged(code, stuck, zddot, y, ydot, before)
+            for i in np.flatnonzero(bad):
+                acc = zddot[i] if math.isfinite(zddot[i]) else 0.0
+                zddot[i] = acc
+                e = y[i] - ref_out[0, i]
+                error[i] = e if math.isfinite(e) else 0.0
+                obs[i] = observation_entries(self._p[i], y[i], ydot[i], e, *ref_out[:, i], self._u[i],
+                                             self._scale, self.u_max)
+                terminated[i], truncated[i] = True, False
+                reward[i] = step_reward(error[i], self._u[i], u_prev[i], True,
+                                        int(self._n_steps[i] - self._k[i] + 1), self._scale, self.u_max,
+                                        pr.weights, pr.termination_penalty)
+        zddot[stuck] = 0.0
+        info = self._build_info(slice(None), t, ref_out.T, ref_len.T, stuck, zddot, y, error, code)
+        return obs, info, code, reward, terminated, truncated
 
     # ------------------------------------------------------------------ gym API
     def reset(self, *, seed: int | Sequence[int | None] | None = None, options: dict | None = None):
@@ -496,18 +542,21 @@ class PMAVectorEnv(VectorEnv):
         else:
             self._k += 1
         self._apply_schedules(self._k * self.dt)  # as the single env: info at t shows params from t on
-        obs, info, code, error = self._observe(slice(None), resetting, before)
-        w_e, w_u, w_du = self._proto.weights
-        err = error / self._scale[5]
-        reward = -(w_e * err**2 + w_u * (u / self.u_max) ** 2 + w_du * ((u - u_prev) / self.u_max) ** 2)
-        terminated = code != 0
-        reward = np.where(
-            terminated, reward - self._proto.termination_penalty * (self._n_steps - self._k + 1), reward
-        )
-        truncated = ~terminated & (self._k >= self._n_steps)
-        if any_reset:
-            reward[resetting] = 0.0
-            truncated[resetting] = False
+        if self._finish is not None:
+            obs, info, code, reward, terminated, truncated = self._finish_step(resetting, before, u_prev)
+        else:
+            obs, info, code, error = self._observe(slice(None), resetting, before)
+            w_e, w_u, w_du = self._proto.weights
+            err = error / self._scale[5]
+            reward = -(w_e * err**2 + w_u * (u / self.u_max) ** 2 + w_du * ((u - u_prev) / self.u_max) ** 2)
+            terminated = code != 0
+            reward = np.where(
+                terminated, reward - self._proto.termination_penalty * (self._n_steps - self._k + 1), reward
+            )
+            truncated = ~terminated & (self._k >= self._n_steps)
+            if any_reset:
+                reward[resetting] = 0.0
+                truncated[resetting] = False
         done = terminated | truncated
         if self.autoreset_mode == AutoresetMode.SAME_STEP and done.any():
             dix = np.flatnonzero(done)

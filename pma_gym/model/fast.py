@@ -119,10 +119,12 @@ if HAVE_NUMBA:
 
     _HASH = _source_hash()
 
-    def _clone(fn: Callable, glb: dict, tag: str) -> Any:
+    def _clone(fn: Callable, glb: dict, tag: str, parallel: bool = False) -> Any:
         """``fn``'s code bound to the globals ``glb``, numba-compiled (cached on disk by name)."""
         clone = types.FunctionType(fn.__code__, glb, fn.__name__, fn.__defaults__, fn.__closure__)
         clone.__qualname__ = f"{fn.__qualname__}_{tag}{_HASH}"
+        if parallel:
+            return numba.njit(cache=True, nogil=True, error_model="numpy", parallel=True)(clone)
         return _njit(clone)
     _COMPILED: dict[Callable, Any] = {}
 
@@ -166,6 +168,7 @@ if HAVE_NUMBA:
     load_force = mass_flow = karnopp = net_force = state_derivative = None
     joint_angle = joint_angle_rate = stuck_at = derivative = step = post = None
     JOINT = RK4 = False
+    prange = range
 
     def _t_stuck_at(p, z, zdot, par, is_karnopp):  # Plant.stuck
         if is_karnopp:
@@ -239,13 +242,13 @@ if HAVE_NUMBA:
         return code, stuck, zdot, zddot, y, ydot
 
     def _t_step_batch(p, z, zdot, u, c, dt, substeps, is_karnopp):
-        """Step N plants in place."""
-        for i in range(p.shape[0]):
+        """Step N plants in place (``prange``: numba's parallel loop in the threaded variant)."""
+        for i in prange(p.shape[0]):
             p[i], z[i], zdot[i] = step(p[i], z[i], zdot[i], u[i], c, i, dt, substeps, is_karnopp[i])
 
     def _t_post_batch(p, z, zdot, c, is_karnopp, at_reset, code, stuck, zddot, y, ydot):
         """``post`` for N plants: zdot in place, the rest into the given arrays."""
-        for i in range(p.shape[0]):
+        for i in prange(p.shape[0]):
             code[i], stuck[i], zdot[i], zddot[i], y[i], ydot[i] = post(
                 p[i], z[i], zdot[i], c, i, is_karnopp[i], at_reset[i])
 
@@ -283,6 +286,9 @@ if HAVE_NUMBA:
         for name, template in _TEMPLATES.items():
             glb[name] = _clone(template, glb, tag)
         out = types.SimpleNamespace(**{name: glb[name] for name in _TEMPLATES})
+        par_glb = dict(glb, prange=numba.prange)  # the batch loops over threads
+        for name in ("step_batch", "post_batch"):
+            setattr(out, name + "_parallel", _clone(_TEMPLATES[name], par_glb, "par_" + tag, parallel=True))
         _warm_up(out)
         _KERNELS[key] = out
         return out

@@ -1,0 +1,84 @@
+"""numba kernel that finishes a batched step: stick/termination (``fast`` ``post``), observation
+and reward, for N envs in one call.
+
+The observation and reward are the single env's own functions ``base.observation_entries`` and
+``base.step_reward``, compiled (plain float code); the physics part is ``fast.kernels``' ``post``.
+Envs whose step diverged (an ended env with a non-finite state) are only flagged here: the
+vector env patches them as the single env does (``PMAVectorEnv._patch_diverged``).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+from typing import Any
+
+from pma_gym.envs import base as _base
+from pma_gym.model import fast
+
+_FINISH: dict[tuple, Any] = {}
+
+post = observation_entries = step_reward = None  # bound per plant by ``finish_kernel``
+
+
+def _t_finish(p, z, zdot, c, is_karnopp, at_reset, ref, u, u_prev, k, n_steps, scale, u_max, weights,
+              penalty, obs, reward, error, code, stuck, zddot, y, terminated, truncated, bad):
+    for i in range(p.shape[0]):
+        cd, s, v, acc, yy, yd = post(p[i], z[i], zdot[i], c, i, is_karnopp[i], at_reset[i])
+        zdot[i] = v
+        code[i] = cd
+        if cd != 0 and not (math.isfinite(p[i]) and math.isfinite(z[i]) and math.isfinite(v)):
+            bad[i] = True  # patched by the caller
+            continue
+        bad[i] = False
+        if cd != 0 and not math.isfinite(acc):  # past the range (Fext undefined): no NaN
+            acc = 0.0
+        e = yy - ref[0, i]
+        ef = e if math.isfinite(e) else 0.0
+        o = observation_entries(p[i], yy, yd, e, ref[0, i], ref[1, i], ref[2, i], ref[3, i], u[i], scale,
+                                u_max)
+        for j in range(9):
+            obs[i, j] = o[j]
+        term = cd != 0
+        if at_reset[i]:
+            reward[i] = 0.0
+            terminated[i] = False
+            truncated[i] = False
+        else:
+            reward[i] = step_reward(ef, u[i], u_prev[i], term, n_steps[i] - k[i] + 1, scale, u_max, weights,
+                                    penalty)
+            terminated[i] = term
+            truncated[i] = (not term) and k[i] >= n_steps[i]
+        stuck[i] = s
+        zddot[i] = acc
+        y[i] = yy
+        error[i] = ef
+
+
+def _source_tag() -> str:
+    h = hashlib.sha1()
+    for path in (_base.__file__, __file__):
+        with open(path, "rb") as fh:
+            h.update(fh.read())
+    return h.hexdigest()[:10]
+
+
+def finish_kernel(load: str, valve: str, integrator: str) -> Any:
+    """The compiled ``_t_finish`` for one plant (needs numba)."""
+    key = (load, valve, integrator)
+    if key not in _FINISH:
+        k = fast.kernels(load, valve, integrator)
+        tag = _source_tag()
+        obs_glb = dict(_base.__dict__)
+        obs_glb["_bound"] = fast._clone(_base._bound, obs_glb, tag)
+        glb = dict(globals())
+        glb.update(
+            post=k.post,
+            observation_entries=fast._clone(_base.observation_entries, obs_glb, tag),
+            step_reward=fast._clone(_base.step_reward, dict(_base.__dict__), tag),
+        )
+        _FINISH[key] = fast._clone(_t_finish, glb, f"{load}_{valve}_{integrator}_{tag}")
+    return _FINISH[key]
+
+
+__all__ = ["finish_kernel"]
