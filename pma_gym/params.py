@@ -80,19 +80,26 @@ class PMAParams:
 
     def __post_init__(self) -> None:
         for name, (lo, lo_inc, hi, hi_inc, unit) in _RANGES.items():
+            given = getattr(self, name)
             try:
-                value = np.asarray(getattr(self, name), dtype=float)
+                if np.asarray(given).dtype.kind not in "iuf":  # no bools, strings, None or objects
+                    raise TypeError
+                value = np.asarray(given, dtype=float)
+                if value.size == 0:
+                    raise TypeError
             except (TypeError, ValueError):
                 raise ValueError(
-                    f"PMAParams.{name} = {getattr(self, name)!r} is not a number; allowed range "
-                    f"{_describe(lo, lo_inc, hi, hi_inc)} {unit}"
+                    f"PMAParams.{name} = {given!r} is not a number (or a non-empty array of numbers); "
+                    f"allowed range {_describe(lo, lo_inc, hi, hi_inc)} {unit}"
                 ) from None
+            if isinstance(given, (list, tuple)):  # a batch given as a sequence: store it as an array
+                object.__setattr__(self, name, value)
             ok = np.isfinite(value)
             ok &= (value >= lo) if lo_inc else (value > lo)
             ok &= (value <= hi) if hi_inc else (value < hi)
             if not np.all(ok):
                 raise ValueError(
-                    f"PMAParams.{name} = {getattr(self, name)!r} is outside the allowed range "
+                    f"PMAParams.{name} = {given!r} is outside the allowed range "
                     f"{_describe(lo, lo_inc, hi, hi_inc)} {unit}"
                 )
         if np.any(np.asarray(self.ps) <= np.asarray(self.p0)):

@@ -21,10 +21,8 @@ Derivatives = tuple[Any, Any, Any, Any]
 def _check_finite(owner: str, **values: Any) -> None:
     """ValueError naming ``owner.name`` unless every value is a finite number (or array of them)."""
     for name, value in values.items():
-        try:
-            ok = bool(np.all(np.isfinite(np.asarray(value, dtype=float))))
-        except (TypeError, ValueError):
-            ok = False
+        arr = np.asarray(value)
+        ok = arr.dtype.kind in "iuf" and arr.size > 0 and bool(np.all(np.isfinite(arr)))
         if not ok:
             raise ValueError(f"{owner}.{name} = {value!r} is not allowed; it must be a finite number")
 
@@ -142,6 +140,9 @@ def random_smooth(
     """A random reference for training: a random set point, smooth steps to new random set points
     at random times, and a small random sinusoid; always within ``[low, high]``."""
     _check_finite("random_smooth", low=low, high=high, duration=duration)
+    for name, value in (("low", low), ("high", high), ("duration", duration)):
+        if np.ndim(value) != 0:
+            raise ValueError(f"random_smooth.{name} = {value!r} is not allowed; it must be one number")
     if not low < high:
         raise ValueError(f"random_smooth needs low < high, got low={low!r}, high={high!r}")
     if not duration > 0:

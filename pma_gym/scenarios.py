@@ -80,7 +80,7 @@ class Scenario:
     def __post_init__(self) -> None:
         if self.plant not in PLANTS:
             raise ValueError(f"Scenario.plant = {self.plant!r}; valid plants are {list(PLANTS)}")
-        if not (np.isfinite(self.duration) and self.duration > 0):
+        if not (_is_number(self.duration) and np.isfinite(self.duration) and self.duration > 0):
             raise ValueError(f"Scenario.duration = {self.duration!r} s must be positive")
         if not isinstance(self.reference, Reference):
             raise ValueError(

@@ -152,3 +152,78 @@ def test_a_diverged_step_hands_back_the_last_finite_state(env_cls):
                 if found == 3:
                     break
     assert found, "no diverging episode in 200 seeds: the test lost its subject"
+
+
+# ---------------------------------------------------------------- constructors on arbitrary input
+ANYTHING = st.one_of(
+    st.none(), st.booleans(), st.integers(-10, 10), st.floats(allow_nan=True, allow_infinity=True),
+    st.text(max_size=5), st.lists(st.floats(-1.0, 1.0), max_size=3), st.just({"ms": 1.0}),
+    st.sampled_from(["karnopp", "viscous", "thesis", "physical", "thesis-2", "thesis-6", "random", "joint"]),
+)
+
+
+def _only_value_errors(build) -> None:
+    """Either the object is built or a ValueError says why: no other exception type escapes."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        try:
+            build()
+        except ValueError:
+            pass
+
+
+@settings(max_examples=150, deadline=None)
+@given(name=st.sampled_from(sorted(__import__("pma_gym.params").params.PARAM_NAMES)), value=ANYTHING)
+def test_params_arbitrary_input(name, value):
+    from pma_gym.params import PMAParams
+
+    _only_value_errors(lambda: PMAParams(**{name: value}))
+
+
+@settings(max_examples=150, deadline=None)
+@given(kwargs=st.dictionaries(
+    st.sampled_from(["dt", "substeps", "u_max", "friction", "valve", "scenario", "render_mode", "params",
+                     "error_weight", "effort_weight", "rate_weight", "termination_penalty", "integrator"]),
+    ANYTHING, max_size=3,
+), plant=st.sampled_from([PMALengthEnv, PMAJointEnv]))
+def test_env_arbitrary_kwargs(kwargs, plant):
+    def build():
+        env = plant(**kwargs)
+        env.reset(seed=0)
+        env.step(np.array([1.0]))
+
+    _only_value_errors(build)
+
+
+@settings(max_examples=150, deadline=None)
+@given(options=st.dictionaries(st.sampled_from(["scenario", "state", "other"]), ANYTHING, max_size=2),
+       action=ANYTHING)
+def test_reset_options_and_actions_arbitrary_input(options, action):
+    env = PMAJointEnv()
+
+    def build():
+        env.reset(seed=0, options=options)
+        env.step(action)
+
+    _only_value_errors(build)
+
+
+@settings(max_examples=150, deadline=None)
+@given(which=st.sampled_from(["Scenario", "ParamStep", "RandomScenario", "Constant", "Sinusoid", "SmoothStep",
+                              "random_smooth"]),
+       a=ANYTHING, b=ANYTHING, c=ANYTHING)
+def test_scenario_and_reference_constructors_arbitrary_input(which, a, b, c):
+    from pma_gym import references as R
+    from pma_gym import scenarios as S
+
+    builders = {
+        "Scenario": lambda: S.Scenario("x", "length", R.Constant(0.06), duration=a, params={"ms": 1.0}
+                                       if b is None else {"ms": b}, z_init=c),
+        "ParamStep": lambda: S.ParamStep(a, {"ms": b}),
+        "RandomScenario": lambda: S.RandomScenario(mass=(a, b) if c is None else a, ps=(2.5e5, 4e5)),
+        "Constant": lambda: R.Constant(a),
+        "Sinusoid": lambda: R.Sinusoid(a, b, c if c is not None else 1.0),
+        "SmoothStep": lambda: R.SmoothStep(a, b, duration=c if c is not None else 0.5),
+        "random_smooth": lambda: R.random_smooth(np.random.default_rng(0), a, b, c if c is not None else 9.0),
+    }
+    _only_value_errors(builders[which])
