@@ -371,3 +371,20 @@ def test_flatness_inverse_of_the_physical_valve_on_batches(mdot, p):
     # saturated: the flow has the right sign and is the most the valve can give
     sat = possible & (np.abs(u) == 5.0)
     assert np.all(np.sign(back[sat]) == np.sign(mdot[sat])) and np.all(np.abs(back[sat]) <= np.abs(mdot[sat]))
+
+
+@settings(max_examples=10, deadline=None)
+@given(data=st.data())
+def test_batched_env_pressure_stays_within_p0_ps_while_held(data):
+    vector = pytest.importorskip("pma_gym.envs.vector")
+    n = 8
+    venv = vector.PMAVectorEnv(num_envs=n, plant=data.draw(st.sampled_from(["length", "joint"])),
+                               valve="physical", friction="karnopp",
+                               params={"F_thr": 1e9, "zdot_thr": 10.0})
+    venv.reset(seed=data.draw(st.integers(0, 2**16)))
+    for _ in range(data.draw(st.integers(1, 20))):
+        u = np.array(data.draw(st.lists(st.floats(-10.0, 10.0), min_size=n, max_size=n)))[:, None]
+        for _ in range(data.draw(st.integers(1, 50))):
+            _, _, term, _, info = venv.step(u.astype(np.float32))
+            assert not term.any()
+            assert np.all(info["p"] >= P0 - 1e-6) and np.all(info["p"] <= PS + 1e-6)
