@@ -1,0 +1,137 @@
+"""The optional numba kernels (pma_gym.model.fast) against the numpy model they are compiled from."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from baselines.flatness import FlatnessController
+from pma_gym.envs import PMAJointEnv, PMALengthEnv
+from pma_gym.model import fast
+from pma_gym.model.load import LOADS, joint_angle, joint_angle_rate
+from pma_gym.model.plant import Plant
+from pma_gym.model.valve import VALVES
+from pma_gym.params import PMAParams
+
+numba = pytest.importorskip("numba")
+
+
+def _batch(rng: np.random.Generator, n: int, load: str):
+    """Random states inside the working range and random parameters, as a (N_PAR, n) table."""
+    ms = rng.uniform(0.5, 1.5, n)
+    ps = rng.uniform(2.5e5, 5.0e5, n)
+    T = rng.uniform(288.0, 318.0, n)
+    cols = [fast.pack_params(PMAParams(ms=m, ps=s, T=t)) for m, s, t in zip(ms, ps, T, strict=True)]
+    table = np.stack(cols, axis=1)
+    z = rng.uniform(0.055, 0.075 if load == "joint" else 0.085, n)
+    p = rng.uniform(1.2e5, 4.5e5, n)
+    zdot = rng.choice([0.0, 5e-5, -0.01, 0.02], n)
+    u = rng.uniform(-5, 5, n)
+    return table, p, z, zdot, u
+
+
+@pytest.mark.parametrize("load", ["vertical", "joint"])
+@pytest.mark.parametrize("valve", ["thesis", "physical"])
+def test_compiled_model_functions_equal_numpy(load: str, valve: str) -> None:
+    rng = np.random.default_rng(1)
+    table, p, z, zdot, u = _batch(rng, 200, load)
+    par = fast.par_columns(table)
+    pairs = [(LOADS[load], (z, par)), (VALVES[valve], (u, p, par)), (joint_angle, (z, par)),
+             (joint_angle_rate, (z, zdot, par))]
+    for fn, args in pairs:
+        compiled = fast.jit_model(fn)
+        want = fn(*args)
+        got = [compiled(*(a[i] if isinstance(a, np.ndarray) else fast.ParTuple(*table[:, i]) for a in args))
+               for i in range(len(z))]
+        np.testing.assert_allclose(got, want, rtol=1e-13, atol=0)
+
+
+@pytest.mark.parametrize("integrator", ["rk4", "euler"])
+@pytest.mark.parametrize("substeps", [1, 3])
+@pytest.mark.parametrize("load", ["vertical", "joint"])
+@pytest.mark.parametrize("valve", ["thesis", "physical"])
+def test_step_kernel_equals_plant_step(load: str, valve: str, integrator: str, substeps: int) -> None:
+    rng = np.random.default_rng(2)
+    table, p, z, zdot, u = _batch(rng, 300, load)
+    karnopp = rng.random(300) < 0.7
+    k = fast.kernels(load, valve, integrator)
+    pk, zk, vk = p.copy(), z.copy(), zdot.copy()
+    k.step_batch(pk, zk, vk, u, table, 1e-3, substeps, karnopp)
+    par = fast.par_columns(table)
+
+    def stick(zd, f, params):  # per-plant friction law, as the vector env uses it
+        from pma_gym.model.friction import karnopp_stuck
+
+        return karnopp_stuck(zd, f, params) & karnopp
+
+    plant = Plant(load=load, valve=valve, friction=stick, integrator=integrator)
+    want = plant.step(p, z, zdot, u, par, 1e-3, substeps)
+    for got, ref in zip((pk, zk, vk), want, strict=True):
+        np.testing.assert_allclose(got, ref, rtol=1e-12, atol=1e-15)
+    # the stick phase holds the length exactly (zdot = 0, z unchanged), in both
+    held = karnopp & (zdot == 0.0) & np.array(plant.stuck(p, z, zdot, par))
+    assert held.any() and np.all(zk[held] == z[held]) and np.all(vk[held] == 0.0)
+
+
+def test_post_kernel_matches_plant() -> None:
+    rng = np.random.default_rng(3)
+    table, p, z, zdot, _ = _batch(rng, 200, "joint")
+    k = fast.kernels("joint", "thesis", "rk4")
+    plant = Plant(load="joint", friction="karnopp")
+    for i in range(200):
+        par = PMAParams(**{n: table[j, i] for j, n in enumerate(fast.PAR_FIELDS[:19])})
+        code, stuck, v, acc, y, ydot = k.post(p[i], z[i], zdot[i], table, i, True, False)
+        assert code == 0
+        assert stuck == bool(plant.stuck(p[i], z[i], zdot[i], par))
+        assert v == (0.0 if stuck else zdot[i])
+        assert acc == pytest.approx(float(plant.acceleration(p[i], z[i], v, par)), rel=1e-10, abs=1e-12)
+        assert y == pytest.approx(float(joint_angle(z[i], par)), rel=1e-13)
+        assert ydot == pytest.approx(float(joint_angle_rate(z[i], v, par)), rel=1e-13, abs=1e-300)
+    # termination codes, in the single env's order
+    z_min, z0 = 0.052, 0.079
+    assert k.post(2e5, z_min, 0.0, table, 0, True, False)[0] == 2
+    assert k.post(2e5, z0, 0.0, table, 0, True, False)[0] == 3
+    assert k.post(np.nan, 0.06, 0.0, table, 0, True, False)[0] == 1
+    assert k.post(np.nan, z0 + 0.001, 0.0, table, 0, True, False)[0] == 3  # a finite length names it
+    assert fast.REASONS[3] == "joint_straight"
+
+
+@pytest.mark.parametrize("cls", [PMALengthEnv, PMAJointEnv])
+def test_single_env_backends_agree(cls) -> None:
+    runs = {}
+    for backend in ("numba", "numpy"):
+        env = cls(backend=backend)
+        assert env.backend == backend
+        ctrl = FlatnessController()
+        obs, info = env.reset(seed=0)
+        ctrl.reset(env)
+        rows = []
+        for _ in range(3500):  # across the parameter step at 3 s
+            obs, r, term, trunc, info = env.step(ctrl.act(obs, info))
+            rows.append((info["p"], info["z"], info["zdot"], r, float(info["stick"])))
+            assert not term
+        runs[backend] = np.array(rows)
+    np.testing.assert_allclose(runs["numba"][:, :2], runs["numpy"][:, :2], rtol=1e-9)
+    np.testing.assert_allclose(runs["numba"][:, 3], runs["numpy"][:, 3], rtol=1e-6, atol=1e-9)
+    assert np.mean(runs["numba"][:, 4] == runs["numpy"][:, 4]) > 0.99  # stick decisions
+
+
+def test_backend_names(monkeypatch: pytest.MonkeyPatch) -> None:
+    assert fast.resolve_backend("auto") == "numba"
+    with pytest.raises(ValueError, match="backend"):
+        fast.resolve_backend("cuda")
+    with pytest.raises(ValueError, match="backend"):
+        PMALengthEnv(backend="fortran")
+    monkeypatch.setattr(fast, "HAVE_NUMBA", False)
+    assert fast.resolve_backend("auto") == "numpy"
+    with pytest.raises(ValueError, match="numba"):
+        fast.resolve_backend("numba")
+
+
+def test_pack_params_round_trip() -> None:
+    par = PMAParams(ms=0.8, ps=4.0e5, T=310.0)
+    row = fast.pack_params(par)
+    assert row.shape == (fast.N_PAR,)
+    cols = fast.par_columns(row[:, None])
+    for name in fast.PAR_FIELDS:
+        assert cols._asdict()[name][0] == pytest.approx(float(getattr(par, name)), rel=1e-15)
