@@ -184,9 +184,10 @@ if HAVE_NUMBA:
         par = _par(c, i)
         h = dt / substeps
         for _ in range(substeps):
-            s = stuck_at(p, z, zdot, par, is_karnopp)
+            f_load = load_force(z, par)  # the stick test's load force is the first stage's too
+            s = karnopp(zdot, net_force(p, z, f_load, par), par) if is_karnopp else False  # stuck_at
             zdot = 0.0 if s else zdot
-            k1 = derivative(p, z, zdot, u, par, s)
+            k1 = state_derivative(p, z, zdot, mass_flow(u, p, par), f_load, s, par)  # derivative
             if RK4:
                 k2 = derivative(p + 0.5 * h * k1[0], z + 0.5 * h * k1[1], zdot + 0.5 * h * k1[2], u, par, s)
                 k3 = derivative(p + 0.5 * h * k2[0], z + 0.5 * h * k2[1], zdot + 0.5 * h * k2[2], u, par, s)

@@ -110,8 +110,16 @@ class Plant:
         """Advance the state by ``dt`` with voltage ``u`` held (zero-order hold), in ``substeps``."""
         h = dt / substeps
         step = self._fns["integrator"]
+        load_force, mass_flow, friction = self.load_force, self.mass_flow, self._fns["friction"]
         for _ in range(substeps):
-            stuck = self.stuck(p, z, zdot, params)
+            f_load = load_force(z, params)  # the stick test's load force is the first stage's too
+            stuck = friction(zdot, net_force(p, z, f_load, params), params)  # Plant.stuck
             zdot = np.where(stuck, 0.0, zdot)
-            p, z, zdot = step(lambda y, s=stuck: self.derivative(*y, u, params, s), (p, z, zdot), h)
+            start = (p, z, zdot)
+
+            def f(y, s=stuck, start=start, f_load=f_load):  # Plant.derivative
+                fl = f_load if y is start else load_force(y[1], params)
+                return state_derivative(*y, mass_flow(u, y[0], params), fl, s, params)
+
+            p, z, zdot = step(f, start, h)
         return p, z, zdot
