@@ -8,6 +8,7 @@
 # there; `python -m train ARGS` is `pma-gym train ARGS`. The revision is in each config.yml.
 #
 # Usage: scripts/train_all.sh [pair]   pair = 1 | 2 | 3 (default: all, pairs in sequence)
+# TRAIN='python -m train' is what ran; TRAIN defaults to the equivalent `pma-gym train`.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 TRAIN=${TRAIN:-pma-gym train}
@@ -22,7 +23,8 @@ pair1() {  # started 12:01-12:03 UTC
   wait
 }
 
-pair2() {  # SAC with fewer, smaller updates: the shared CPUs gave each run about a quarter of a core
+pair2() {  # started 12:25-12:27 UTC. SAC with fewer, smaller updates: the shared CPUs gave each run
+           # about a quarter of a core, and the pure SAC of pair 1's settings would get ~25k steps
   $TRAIN --algo sac --env pma_gym/PMAJoint-v0 --timesteps 500000 --seed 0 --out "$OUT/joint-sac" \
     --max-minutes 24 --hp train_freq=4 gradient_steps=1 batch_size=128 "policy_kwargs={net_arch: [64, 64]}" \
     > "$OUT/logs/joint-sac.log" 2>&1 &
@@ -31,9 +33,20 @@ pair2() {  # SAC with fewer, smaller updates: the shared CPUs gave each run abou
   wait
 }
 
+pair3() {  # started ~12:50 UTC, 22 minutes: a second training seed of the residual SAC, and PPO with
+           # a larger learning rate on issue 5's batched vector env (16 plants)
+  $TRAIN --algo sac --env pma_gym/PMAJoint-v0 --residual --timesteps 500000 --seed 1 \
+    --out "$OUT/joint-sac-residual-seed1" --max-minutes 22 > "$OUT/logs/joint-sac-residual-seed1.log" 2>&1 &
+  $TRAIN --algo ppo --env pma_gym/PMAJoint-v0 --timesteps 3000000 --seed 0 --out "$OUT/joint-ppo-lr1e-3" \
+    --max-minutes 22 --vec-env batched --hp learning_rate=1.0e-3 n_envs=16 n_steps=256 \
+    > "$OUT/logs/joint-ppo-lr1e-3.log" 2>&1 &
+  wait
+}
+
 case "${1:-all}" in
   1) pair1 ;;
   2) pair2 ;;
-  all) pair1; pair2 ;;
-  *) echo "usage: $0 [1|2|all]" >&2; exit 2 ;;
+  3) pair3 ;;
+  all) pair1; pair2; pair3 ;;
+  *) echo "usage: $0 [1|2|3|all]" >&2; exit 2 ;;
 esac
