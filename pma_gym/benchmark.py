@@ -160,11 +160,12 @@ def run_benchmark(
     scenarios: Sequence[str],
     seeds: Sequence[int],
     which: str = "best",
-    keep: str | None = None,
+    keep: str | Sequence[str] | None = None,
     progress: bool = True,
     jobs: int = 1,
 ) -> tuple[list[dict], dict[str, Any]]:
-    """All runs: ([row per run], {policy label: Trajectory on scenario ``keep``, first seed}).
+    """All runs: ([row per run], {policy label: Trajectory on scenario ``keep``, first seed}); with
+    several ``keep`` scenarios: {scenario: {policy label: Trajectory}}.
 
     ``jobs > 1`` spreads the runs over that many processes; the rows come back in plan order, and
     every run is the same as in one process (each builds its policy and env from scratch).
@@ -184,7 +185,9 @@ def run_benchmark(
             if not spec.applies_to(plant):
                 continue
             for seed in (seeds if seeded(name) else seeds[:1]):
-                plan.append((spec.spec, which, name, int(seed), name == keep and int(seed) == int(seeds[0])))
+                plan.append((spec.spec, which, name, int(seed), False))
+    keeps = [keep] if isinstance(keep, str) else list(keep or [])
+    plan = [(*task[:4], task[2] in keeps and task[3] == int(seeds[0])) for task in plan]
     bar = tqdm(total=len(plan), desc="benchmark", unit="run", disable=not progress)
     results = []
     if jobs == 1:
@@ -203,8 +206,8 @@ def run_benchmark(
     for row, traj in results:
         rows.append(row)
         if traj is not None:
-            kept[row["policy"]] = traj
-    return rows, kept
+            kept.setdefault(row["scenario"], {})[row["policy"]] = traj
+    return rows, (kept.get(keep, {}) if isinstance(keep, str) else kept)
 
 
 def aggregate(rows: Sequence[dict], keys: Sequence[str]) -> dict[tuple[str, str], dict[str, tuple]]:
@@ -391,7 +394,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--scenarios", nargs="*", default=None, help="default: thesis-2..15 + held-out")
     p.add_argument("--seeds", nargs="*", type=int, default=[0, 1, 2])
     p.add_argument("--which", default="best", choices=("best", "final"), help="agent checkpoint")
-    p.add_argument("--plot-scenario", default="thesis-7")
+    p.add_argument("--plot-scenario", nargs="*", default=["thesis-7"], help="trajectory plot(s)")
     p.add_argument("--out", default="out/benchmark", help="output folder")
     p.add_argument("--quick", action="store_true", help=f"only {list(QUICK_SCENARIOS)}, one seed")
     p.add_argument("--no-plots", action="store_true")
@@ -408,7 +411,7 @@ def _run(args: argparse.Namespace) -> int:
     if not seeds:
         raise ValueError("--seeds needs at least one seed")
     names = scenario_names(scenarios)
-    keep = args.plot_scenario if args.plot_scenario in names else names[0]
+    keep = [s for s in args.plot_scenario if s in names] or names[:1]
     policies = list(args.baselines) + list(args.agent)
     t0 = time.perf_counter()
     rows, kept = run_benchmark(policies, names, seeds, args.which, keep, progress=not args.no_progress,
@@ -424,7 +427,8 @@ def _run(args: argparse.Namespace) -> int:
     md += f"\n{len(rows)} runs in {wall:.0f} s wall time.\n"
     (out / "benchmark.md").write_text(md)
     if not args.no_plots:
-        plot_trajectories(out / f"trajectories_{keep}.png", kept, keep)
+        for name, trajs in kept.items():
+            plot_trajectories(out / f"trajectories_{name}.png", trajs, name)
         plot_rms(out / "rms_by_scenario.png", rows)
     print(md)
     print(f"wrote {out}/runs.csv, summary.csv, benchmark.md" + ("" if args.no_plots else " and plots"))
