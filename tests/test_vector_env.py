@@ -52,20 +52,26 @@ def _obs_close(a, b) -> bool:  # float32: one rounding step apart at most
 RTOL = {"rtol": 1e-12}  # the tolerance of non-exact comparisons
 
 
-def _close(a, b, exact: bool) -> bool:
+#: typical magnitudes: "relative" means relative to max(|value|, this) (values cross zero)
+SCALE = {"t": 1.0, "p": 1e5, "z": 0.06, "zdot": 0.01, "zddot": 1.0, "y": 0.06, "error": 0.01, "u": 1.0}
+
+
+def _close(a, b, exact: bool, scale: float = 1e-300) -> bool:
     a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
     if exact:
         return np.array_equal(a, b, equal_nan=True)
-    return np.allclose(a, b, rtol=RTOL["rtol"], atol=1e-300, equal_nan=True)
+    return np.allclose(a, b, rtol=RTOL["rtol"], atol=RTOL["rtol"] * scale, equal_nan=True)
 
 
 def _assert_row(single_info: dict, vinfo: dict, i: int, exact: bool) -> None:
     # a terminated step is recomputed by the single env in numpy (diverged state): to rounding
     exact = exact and "termination_reason" not in single_info
     for key in PHYSICS:
-        assert _close(single_info[key], vinfo[key][i], exact), (key, single_info[key], vinfo[key][i])
+        a, b = single_info[key], vinfo[key][i]
+        assert _close(a, b, exact, SCALE[key]), (key, a, b)
     for key in TRACKING:
-        assert _close(single_info[key], vinfo[key][i], False), (key, single_info[key], vinfo[key][i])
+        a, b = single_info[key], vinfo[key][i]
+        assert _close(a, b, False, SCALE[key]), (key, a, b)
     assert bool(single_info["stick"]) == bool(vinfo["stick"][i])
     assert _close(single_info["ref"], vinfo["ref"][i], False)
     assert _close(single_info["ref_output"], vinfo["ref_output"][i], False)
@@ -77,12 +83,12 @@ def _assert_row(single_info: dict, vinfo: dict, i: int, exact: bool) -> None:
     assert single_info.get("termination_reason") == reason
 
 
-def _run_side_by_side(plant: str, backend: str, n_steps: int, policy: str, seed: int = 11) -> int:
+def _run_side_by_side(plant: str, backend: str, n_steps: int, policy: str, seed: int = 11, **kw) -> int:
     """Step a batch and N single envs with the same actions; returns how many episodes ended."""
     scen = SCENARIOS[plant]
     n = len(scen)
-    venv = PMAVectorEnv(n, plant=plant, scenario=scen, backend=backend)
-    singles = [SINGLE[plant](scenario=s, backend=backend) for s in scen]
+    venv = PMAVectorEnv(n, plant=plant, scenario=scen, backend=backend, **kw)
+    singles = [SINGLE[plant](scenario=s, backend=backend, **kw) for s in scen]
     exact = backend == "numba"
     obs, vinfo = venv.reset(seed=seed)
     for i, env in enumerate(singles):
@@ -108,7 +114,7 @@ def _run_side_by_side(plant: str, backend: str, n_steps: int, policy: str, seed:
             else:
                 o, r, te, tr, info = env.step(actions[i])
             assert _obs_close(o, obs[i]), (k, i, o, obs[i])
-            assert _close(r, rew[i], False), (k, i, r, rew[i])
+            assert _close(r, rew[i], False, 1.0), (k, i, r, rew[i])
             assert (te, tr) == (bool(term[i]), bool(trunc[i])), (k, i)
             _assert_row(info, vinfo, i, exact)
             pending[i] = te or tr
@@ -128,6 +134,15 @@ def test_batch_equals_single_envs_under_control(plant: str, backend: str) -> Non
 def test_batch_equals_single_envs_random_actions(plant: str, backend: str) -> None:
     ended = _run_side_by_side(plant, backend, 600, "random")
     assert ended >= 4  # random voltages leave the working range: terminations and autoresets
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_batch_equals_single_envs_other_arguments(backend: str) -> None:
+    """Physical valve, friction override, parameter overrides, a 2 ms step in two substeps."""
+    kw = {"valve": "physical", "friction": "viscous", "params": {"C": 25.0}, "dt": 2e-3, "substeps": 2,
+          "u_max": 4.0, "effort_weight": 0.01}
+    assert _run_side_by_side("joint", backend, 300, "random", **kw) >= 4
+    assert _run_side_by_side("length", backend, 300, "flatness", **kw) >= 2
 
 
 @pytest.mark.parametrize("plant", ["length", "joint"])
