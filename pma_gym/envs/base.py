@@ -140,6 +140,11 @@ class PMAEnv(gym.Env):
             backend = "numba" if fast.HAVE_NUMBA and compilable else "numpy"
         self.backend = backend
         self._kern = fast.kernels(load, valve, integrator) if backend == "numba" else None
+        self._single = None  # one compiled call for a whole ordinary step (pma_gym.envs.vector_kernels)
+        if backend == "numba":
+            from pma_gym.envs.vector_kernels import single_kernel
+
+            self._single = single_kernel(load, valve, integrator)
         self._table = np.zeros((fast.N_PAR, 1))  # the current parameters, packed for the kernels
         self._ref_chunks: dict[int, list] = {}
         self.action_space = spaces.Box(-self.u_max, self.u_max, (1,), dtype=np.float32)
@@ -259,6 +264,21 @@ class PMAEnv(gym.Env):
             )
         u = min(max(float(a[0]), -self.u_max), self.u_max)
         u_prev, self._u = self._u, u
+        k1 = self._k + 1
+        if self._single is not None and (self._next_change >= self._n_changes or
+                                         self.scenario.schedule[self._next_change].t > k1 * self.dt + 1e-9):
+            # the ordinary step (no parameter step due) in one compiled call; a step that ends the
+            # episode is redone below on the general path (the same functions, so the same numbers)
+            ref = self._reference_at(k1)
+            code, p, z, zdot, stuck, zddot, y, error, reward, obs = self._single(
+                *self.state, u, u_prev, self._table, self.dt, self.substeps, self._karnopp, k1,
+                self._n_steps, *ref[0], self._scale, self.u_max, self.weights, self.termination_penalty)
+            if code == 0:
+                self.state, self._k = (p, z, zdot), k1
+                info = self._info(p, z, zdot, 0.0 if stuck else zddot, y, error, ref, stuck, None)
+                if self.render_mode == "human":
+                    self.render()
+                return obs, reward, False, k1 >= self._n_steps, info
         post, before = None, self.state
         if self._kern is not None:  # the same model, compiled (pma_gym.model.fast)
             p, z, zdot = self._kern.step(*self.state, u, self._table, 0, self.dt, self.substeps,
@@ -352,7 +372,6 @@ class PMAEnv(gym.Env):
 
     def _observe(self, stuck: bool, reason: str | None = None, post: tuple | None = None):
         """Observation and info at the current state; ``post`` = (zddot, y, ydot) if already known."""
-        t = self._k * self.dt
         p, z, zdot = self.state
         ref_out, ref_len = self._reference_at(self._k)
         if post is None:
@@ -368,17 +387,21 @@ class PMAEnv(gym.Env):
         error = float(y - ref_out[0])
         obs = np.array(observation_entries(p, y, ydot, error, *ref_out, self._u, self._scale, self.u_max),
                        dtype=np.float32)
+        info = self._info(p, z, zdot, zddot if not stuck else 0.0, y, error if math.isfinite(error) else 0.0,
+                          (ref_out, ref_len), stuck, reason)
+        return obs, info
+
+    def _info(self, p, z, zdot, zddot, y, error, ref, stuck, reason) -> dict:
         info = {
-            "t": t, "p": p, "z": z, "zdot": zdot, "zddot": zddot if not stuck else 0.0,
-            "y": y, "error": error if math.isfinite(error) else 0.0,
-            "ref": ref_len, "ref_output": ref_out, "params": dict(self._params_info),
+            "t": self._k * self.dt, "p": p, "z": z, "zdot": zdot, "zddot": zddot,
+            "y": y, "error": error, "ref": ref[1], "ref_output": ref[0], "params": dict(self._params_info),
             "stick": stuck, "u": self._u, "friction": self.friction, "scenario": self.scenario.name,
         }
         if self.plant_kind == "joint":
             info["alpha"] = y
         if reason is not None:
             info["termination_reason"] = reason
-        return obs, info
+        return info
 
     # ------------------------------------------------------------------ rendering
     def render(self):

@@ -13,12 +13,15 @@ import hashlib
 import math
 from typing import Any
 
+import numpy as np
+
 from pma_gym.envs import base as _base
 from pma_gym.model import fast
 
 _FINISH: dict[tuple, Any] = {}
+_SINGLE: dict[tuple, Any] = {}
 
-post = observation_entries = step_reward = None  # bound per plant by ``finish_kernel``
+post = observation_entries = step_reward = step = None  # bound per plant by ``finish_kernel``
 
 
 def _t_finish(p, z, zdot, c, is_karnopp, at_reset, ref, u, u_prev, k, n_steps, scale, u_max, weights,
@@ -55,12 +58,45 @@ def _t_finish(p, z, zdot, c, is_karnopp, at_reset, ref, u, u_prev, k, n_steps, s
         error[i] = ef
 
 
+def _t_single(p, z, zdot, u, u_prev, c, dt, substeps, is_karnopp, k, n_steps, r0, r1, r2, r3, scale, u_max,
+              weights, penalty):
+    """One single-env step in one call, for the common case (no parameter step due, no episode end):
+    ``PMAEnv.step`` redoes any step that ends the episode on its general path."""
+    p, z, zdot = step(p, z, zdot, u, c, 0, dt, substeps, is_karnopp)
+    cd, s, zdot, acc, yy, yd = post(p, z, zdot, c, 0, is_karnopp, False)
+    obs = np.empty(9, dtype=np.float32)
+    if cd != 0:
+        return cd, p, z, zdot, s, acc, yy, 0.0, 0.0, obs
+    e = yy - r0
+    ef = e if math.isfinite(e) else 0.0
+    o = observation_entries(p, yy, yd, e, r0, r1, r2, r3, u, scale, u_max)
+    for j in range(9):
+        obs[j] = o[j]
+    reward = step_reward(ef, u, u_prev, False, n_steps - k + 1, scale, u_max, weights, penalty)
+    return cd, p, z, zdot, s, acc, yy, ef, reward, obs
+
+
 def _source_tag() -> str:
     h = hashlib.sha1()
     for path in (_base.__file__, __file__):
         with open(path, "rb") as fh:
             h.update(fh.read())
     return h.hexdigest()[:10]
+
+
+def single_kernel(load: str, valve: str, integrator: str) -> Any:
+    """The compiled ``_t_single`` for one plant (needs numba)."""
+    key = (load, valve, integrator)
+    if key not in _SINGLE:
+        finish_kernel(load, valve, integrator)
+        _SINGLE[key] = fast._clone(_t_single, _GLOBALS[key], f"{load}_{valve}_{integrator}_{_source_tag()}")
+        c = fast.pack_params(fast.PMAParams())[:, None]
+        _SINGLE[key](2e5, 0.065, 0.0, 0.0, 0.0, c, 1e-3, 1, True, 1, 10, 0.06, 0.0, 0.0, 0.0,
+                     (0.0, 1.0, 1.0, 1.0, 1.0, 1.0), 5.0, (1.0, 1.0, 1.0), 1.0)  # compile now
+    return _SINGLE[key]
+
+
+_GLOBALS: dict[tuple, dict] = {}
 
 
 def finish_kernel(load: str, valve: str, integrator: str) -> Any:
@@ -74,11 +110,13 @@ def finish_kernel(load: str, valve: str, integrator: str) -> Any:
         glb = dict(globals())
         glb.update(
             post=k.post,
+            step=k.step,
             observation_entries=fast._clone(_base.observation_entries, obs_glb, tag),
             step_reward=fast._clone(_base.step_reward, dict(_base.__dict__), tag),
         )
+        _GLOBALS[key] = glb
         _FINISH[key] = fast._clone(_t_finish, glb, f"{load}_{valve}_{integrator}_{tag}")
     return _FINISH[key]
 
 
-__all__ = ["finish_kernel"]
+__all__ = ["finish_kernel", "single_kernel"]
