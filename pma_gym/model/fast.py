@@ -29,6 +29,7 @@ from typing import Any
 
 import numpy as np
 
+from pma_gym import params as _params
 from pma_gym.model import friction as _friction
 from pma_gym.model import integrators as _integrators
 from pma_gym.model import load as _load
@@ -112,7 +113,7 @@ if HAVE_NUMBA:
         (keyed by the compiled function's own file only) never serves code inlined from an older
         version of another model file."""
         h = hashlib.sha1()
-        for mod in (_valve, _muscle, _load, _friction, _plant, _integrators, sys.modules[__name__]):
+        for mod in (_valve, _muscle, _load, _friction, _plant, _integrators, _params, sys.modules[__name__]):
             with open(mod.__file__, "rb") as fh:
                 h.update(fh.read())
         return h.hexdigest()[:12]
