@@ -50,6 +50,7 @@ def _obs_close(a, b) -> bool:  # float32: one rounding step apart at most
 
 
 RTOL = {"rtol": 1e-12}  # the tolerance of non-exact comparisons
+SEEN: dict[str, bool] = {}
 
 
 #: typical magnitudes: "relative" means relative to max(|value|, this) (values cross zero)
@@ -84,7 +85,9 @@ def _assert_row(single_info: dict, vinfo: dict, i: int, exact: bool) -> None:
 
 
 def _run_side_by_side(plant: str, backend: str, n_steps: int, policy: str, seed: int = 11, **kw) -> int:
-    """Step a batch and N single envs with the same actions; returns how many episodes ended."""
+    """Step a batch and N single envs with the same actions; returns how many episodes ended.
+
+    ``SEEN`` records whether a stick phase and a parameter step happened during the run."""
     scen = SCENARIOS[plant]
     n = len(scen)
     venv = PMAVectorEnv(n, plant=plant, scenario=scen, backend=backend, **kw)
@@ -99,6 +102,8 @@ def _run_side_by_side(plant: str, backend: str, n_steps: int, policy: str, seed:
     rng = np.random.default_rng(seed)
     pending = np.zeros(n, dtype=bool)
     ended = 0
+    SEEN.update(stick=False, param_step=False)
+    ms_before = vinfo["params"]["ms"].copy()
     for k in range(n_steps):
         if policy == "random":
             actions = rng.uniform(-0.6, 0.6, (n, 1)).astype(np.float32)
@@ -107,6 +112,10 @@ def _run_side_by_side(plant: str, backend: str, n_steps: int, policy: str, seed:
             if k % 97 < 20:
                 actions[:] = 0.0  # stretches without input: Karnopp stick
         obs, rew, term, trunc, vinfo = venv.step(actions)
+        SEEN["stick"] |= bool(vinfo["stick"].any())
+        same_episode = vinfo["t"] > 0
+        SEEN["param_step"] |= bool(np.any(same_episode & (vinfo["params"]["ms"] != ms_before)))
+        ms_before = vinfo["params"]["ms"].copy()
         for i, env in enumerate(singles):
             if pending[i]:  # NEXT_STEP autoreset: this step is the reset
                 o, info = env.reset()
@@ -127,6 +136,7 @@ def _run_side_by_side(plant: str, backend: str, n_steps: int, policy: str, seed:
 def test_batch_equals_single_envs_under_control(plant: str, backend: str) -> None:
     ended = _run_side_by_side(plant, backend, 700, "flatness")
     assert ended >= 2  # the short scenarios truncate and autoreset inside the run
+    assert SEEN["stick"] and SEEN["param_step"]  # Karnopp stick and parameter steps were crossed
 
 
 @pytest.mark.parametrize("backend", BACKENDS)
