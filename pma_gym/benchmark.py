@@ -304,6 +304,45 @@ def markdown(
     return "\n".join(lines)
 
 
+def targets(rows: Sequence[dict], key: str = "rms_error_from_0.5s") -> str:
+    """The issue's two targets as Markdown, per policy: (1) its RMS error over the oracle flatness
+    controller's on each thesis joint scenario (target: <= 2); (2) on the model-mismatch scenarios,
+    its RMS error over the nominal flatness controller's (target for the residual agent: < 1)."""
+    agg = aggregate(rows, [key])
+    policies = [p for p in dict.fromkeys(r["policy"] for r in rows) if p != "flatness-oracle"]
+    scen_plant = {r["scenario"]: r["plant"] for r in rows}
+    lines = []
+    for title, ref, cols, limit in (
+        ("RMS error / flatness-oracle's, thesis joint scenarios (target <= 2)", "flatness-oracle",
+         [s for s, pl in scen_plant.items() if pl == "joint" and s not in HELD_OUT], 2.0),
+        ("RMS error / flatness-nominal's, model-mismatch scenarios (target for the residual agent < 1)",
+         "flatness-nominal", [s for s in scen_plant if s.startswith("mismatch-")], 1.0),
+    ):
+        if not cols or not any((ref, s) in agg for s in cols):
+            continue
+        lines += [f"### {title}", "", "| policy | " + " | ".join(cols) + " | worst | mean | all met |",
+                  "|---|" + "---|" * (len(cols) + 3)]
+        for p in policies:
+            if p == ref:
+                continue
+            ratios = []
+            for s in cols:
+                if (p, s) in agg and (ref, s) in agg:
+                    ratios.append(agg[(p, s)][key][0] / agg[(ref, s)][key][0])
+                else:
+                    ratios.append(math.nan)
+            fin = [r for r in ratios if np.isfinite(r)]
+            if not fin:
+                continue
+            strict = ref == "flatness-nominal"  # "beats" nominal: strictly below; "within 2x": at most
+            ok = len(fin) == len(ratios) and all(r < limit if strict else r <= limit for r in fin)
+            cells = [f"{r:.2f}" if np.isfinite(r) else "—" for r in ratios]
+            lines.append(f"| {p} | " + " | ".join(cells) +
+                         f" | {max(fin):.2f} | {float(np.mean(fin)):.2f} | {'yes' if ok else 'no'} |")
+        lines.append("")
+    return "\n".join(lines)
+
+
 def write_csv(path: Path, rows: Sequence[dict]) -> None:
     keys = list(dict.fromkeys(k for r in rows for k in r))
     first = ["policy", "scenario", "plant", "seed", "control_period"]
@@ -424,6 +463,7 @@ def _run(args: argparse.Namespace) -> int:
     write_csv(out / "runs.csv", rows)
     write_summary(out / "summary.csv", rows)
     md = markdown(rows, periods, seeds, command)
+    md += "\n## Targets (issue 4)\n\n" + targets(rows)
     md += f"\n{len(rows)} runs in {wall:.0f} s wall time.\n"
     (out / "benchmark.md").write_text(md)
     if not args.no_plots:

@@ -125,3 +125,16 @@ def test_command_writes_csv_markdown_and_plots(tmp_path):
     assert args.func(args) == 0
     for f in ("runs.csv", "summary.csv", "benchmark.md", "trajectories_thesis-6.png", "rms_by_scenario.png"):
         assert (tmp_path / f).stat().st_size > 0, f
+
+
+def test_targets_report_ratios_to_oracle_and_nominal():
+    from pma_gym.benchmark import targets
+
+    key = "rms_error_from_0.5s"
+    rows = [dict(policy=p, scenario=s, plant="joint", **{key: v}) for p, s, v in (
+        ("flatness-oracle", "thesis-6", 0.01), ("flatness-oracle", "thesis-7", 0.02),
+        ("agent", "thesis-6", 0.03), ("agent", "thesis-7", 0.02),
+        ("flatness-nominal", "mismatch-mass-heavy", 0.008), ("agent", "mismatch-mass-heavy", 0.004))]
+    md = targets(rows)
+    assert "| agent | 3.00 | 1.00 | 3.00 | 2.00 | no |" in md  # 0.03/0.01 and 0.02/0.02
+    assert "| agent | 0.50 | 0.50 | 0.50 | yes |" in md
