@@ -3,7 +3,10 @@
 The N plants share one valve, integrator and plant kind; each has its own scenario (reference,
 parameters and parameter schedule), friction law, seed and random generator. Physics comes from
 the same model as the single env: ``Plant.step`` on arrays (``backend="numpy"``), or the numba
-kernels of ``pma_gym.model.fast`` compiled from the same functions (``backend="numba"``).
+kernels of ``pma_gym.model.fast`` compiled from the same functions (``backend="numba"``; the
+default ``"auto"`` uses them, and from ``AUTO_NUMPY_MIN_ENVS`` envs on integrates with numpy,
+whose SIMD functions win on large batches). With ``backend="numba"`` env i is bit for bit the
+single env (same kernel); the other backends agree with it to rounding.
 Observation, reward, termination and ``info`` are those of ``PMALengthEnv`` / ``PMAJointEnv``,
 batched: ``info`` is a dict of arrays with ``_key`` masks, as gymnasium's vector envs give;
 ``ref`` and ``ref_output`` are ``(N, 4)`` float arrays, ``params`` a dict of ``(N,)`` arrays,
@@ -534,7 +537,9 @@ class PMAVectorEnv(VectorEnv):
             saved = (self._p[rix].copy(), self._z[rix].copy(), self._zdot[rix].copy())
         u_prev = self._u.copy()
         self._u = u
-        before = (self._p.copy(), self._z.copy(), self._zdot.copy())
+        # the state before the step (for diverged envs); numpy's step returns new arrays
+        before = (self._p, self._z, self._zdot) if self._numpy_physics else \
+            (self._p.copy(), self._z.copy(), self._zdot.copy())
         self._physics(u)
         if any_reset:
             self._p[rix], self._z[rix], self._zdot[rix] = saved
