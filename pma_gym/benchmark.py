@@ -307,7 +307,8 @@ def markdown(
 def targets(rows: Sequence[dict], key: str = "rms_error_from_0.5s") -> str:
     """The issue's two targets as Markdown, per policy: (1) its RMS error over the oracle flatness
     controller's on each thesis joint scenario (target: <= 2); (2) on the model-mismatch scenarios,
-    its RMS error over the nominal flatness controller's (target for the residual agent: < 1)."""
+    its RMS error over the nominal flatness controller's (target for the residual agent: < 1).
+    ``worst``/``mean``: of the per-scenario ratios; ``pooled``: summed RMS over the reference's summed RMS."""
     agg = aggregate(rows, [key])
     policies = [p for p in dict.fromkeys(r["policy"] for r in rows) if p != "flatness-oracle"]
     scen_plant = {r["scenario"]: r["plant"] for r in rows}
@@ -320,8 +321,9 @@ def targets(rows: Sequence[dict], key: str = "rms_error_from_0.5s") -> str:
     ):
         if not cols or not any((ref, s) in agg for s in cols):
             continue
-        lines += [f"### {title}", "", "| policy | " + " | ".join(cols) + " | worst | mean | all met |",
-                  "|---|" + "---|" * (len(cols) + 3)]
+        lines += [f"### {title}", "",
+                  "| policy | " + " | ".join(cols) + " | worst | mean | pooled | all met |",
+                  "|---|" + "---|" * (len(cols) + 4)]
         for p in policies:
             if p == ref:
                 continue
@@ -337,8 +339,10 @@ def targets(rows: Sequence[dict], key: str = "rms_error_from_0.5s") -> str:
             strict = ref == "flatness-nominal"  # "beats" nominal: strictly below; "within 2x": at most
             ok = len(fin) == len(ratios) and all(r < limit if strict else r <= limit for r in fin)
             cells = [f"{r:.2f}" if np.isfinite(r) else "—" for r in ratios]
-            lines.append(f"| {p} | " + " | ".join(cells) +
-                         f" | {max(fin):.2f} | {float(np.mean(fin)):.2f} | {'yes' if ok else 'no'} |")
+            both = [s for s in cols if (p, s) in agg and (ref, s) in agg]
+            pooled = sum(agg[(p, s)][key][0] for s in both) / sum(agg[(ref, s)][key][0] for s in both)
+            lines.append(f"| {p} | " + " | ".join(cells) + f" | {max(fin):.2f} | {float(np.mean(fin)):.2f}"
+                         f" | {pooled:.2f} | {'yes' if ok else 'no'} |")
         lines.append("")
     return "\n".join(lines)
 

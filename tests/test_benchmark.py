@@ -136,5 +136,6 @@ def test_targets_report_ratios_to_oracle_and_nominal():
         ("agent", "thesis-6", 0.03), ("agent", "thesis-7", 0.02),
         ("flatness-nominal", "mismatch-mass-heavy", 0.008), ("agent", "mismatch-mass-heavy", 0.004))]
     md = targets(rows)
-    assert "| agent | 3.00 | 1.00 | 3.00 | 2.00 | no |" in md  # 0.03/0.01 and 0.02/0.02
-    assert "| agent | 0.50 | 0.50 | 0.50 | yes |" in md
+    # 0.03/0.01 and 0.02/0.02; pooled (0.03 + 0.02)/(0.01 + 0.02) = 1.67
+    assert "| agent | 3.00 | 1.00 | 3.00 | 2.00 | 1.67 | no |" in md
+    assert "| agent | 0.50 | 0.50 | 0.50 | 0.50 | yes |" in md
