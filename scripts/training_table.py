@@ -1,0 +1,38 @@
+"""Print the Markdown table of the trained agents in results/ (from each config.yml and evaluations.npz).
+
+Usage: python scripts/training_table.py [results]
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+
+def main(root: str = "results") -> None:
+    print("| agent | algo | residual | seed | control period | steps done | wall [min] | CPU [min] "
+          "| best eval reward (at step) | last eval reward | git revision |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    for cfg_path in sorted(Path(root).glob("*/config.yml")):
+        c = yaml.safe_load(cfg_path.read_text())
+        hp = c["hyperparams"]
+        ev = cfg_path.parent / "evaluations.npz"
+        best = last = "—"
+        if ev.is_file():
+            e = np.load(ev)
+            m = e["results"].mean(axis=1)
+            k = int(np.argmax(m))
+            best, last = f"{m[k]:.3g} ({int(e['timesteps'][k])})", f"{m[-1]:.3g}"
+        cpu = c.get("cpu_time_s")
+        cpu = "—" if cpu is None else f"{cpu / 60:.1f}"
+        print(f"| {cfg_path.parent.name} | {c['algo']} | {c['residual']} | {c['seed']} "
+              f"| {hp.get('control_period', 0.01) * 1e3:g} ms | {c.get('timesteps_done', '—')} "
+              f"| {c.get('wall_time_s', float('nan')) / 60:.1f} | {cpu} "
+              f"| {best} | {last} | {str(c.get('git_revision', '?'))[:10]} |")
+
+
+if __name__ == "__main__":
+    main(*sys.argv[1:])
