@@ -31,11 +31,11 @@ TINY = {
 COMMON = {"eval_episodes": 1, "checkpoint_freq": 100000}
 
 
-def _train(algo, out, residual=False, steps=600):
+def _train(algo, out, residual=False, steps=600, tensorboard=False):
     from train.train import run_training
 
     return run_training(algo, "pma_gym/PMAJoint-v0", out, timesteps=steps, seed=3, residual=residual,
-                        overrides={**TINY[algo], **COMMON}, progress_bar=False)
+                        overrides={**TINY[algo], **COMMON}, progress_bar=False, tensorboard=tensorboard)
 
 
 def test_overrides_parse_as_yaml():
@@ -108,9 +108,10 @@ def test_each_algorithm_trains_saves_loads_and_benchmarks(tmp_path, algo):
     from pma_gym.benchmark import run_benchmark
     from train.agent import AgentPolicy
 
-    out = _train(algo, tmp_path / algo, steps=600 if algo != "ppo" else 512)
-    for f in ("model.zip", "config.yml", "vecnormalize.pkl", "best_model.zip"):
+    out = _train(algo, tmp_path / algo, steps=600 if algo != "ppo" else 512, tensorboard=algo == "ppo")
+    for f in ("model.zip", "config.yml", "vecnormalize.pkl", "best_model.zip", "vecnormalize_best.pkl"):
         assert (out / f).is_file(), f
+    assert (out / "tb").is_dir() == (algo == "ppo")
     pol = AgentPolicy(out)
     assert pol.control_period == 0.01 and pol.algo == algo
     rows, kept = run_benchmark([str(out)], ["thesis-6"], [0], keep="thesis-6", progress=False)
