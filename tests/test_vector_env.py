@@ -272,9 +272,11 @@ def test_reset_mask_and_options() -> None:
     assert env.get_attr("scenario")[1].name == "thesis-7"
     for _ in range(5):
         env.step(np.zeros((3, 1), dtype=np.float32))
+    last, *_ = env.step(np.zeros((3, 1), dtype=np.float32))
     obs, info = env.reset(options={"reset_mask": np.array([False, True, False])})
     assert info["_t"].tolist() == [False, True, False] and info["t"][1] == 0.0
-    assert env._k.tolist() == [5, 0, 5]
+    assert np.array_equal(obs[[0, 2]], last[[0, 2]]) and not np.array_equal(obs[1], last[1])
+    assert env._k.tolist() == [6, 0, 6]
     obs, info = env.reset(options={"state": (2.0e5, 0.066, 0.0)})
     assert np.allclose(info["z"], 0.066)
 

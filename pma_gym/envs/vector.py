@@ -34,7 +34,6 @@ from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
-from gymnasium import spaces
 from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
@@ -484,7 +483,7 @@ class PMAVectorEnv(VectorEnv):
         obs, info, _, _ = self._observe(sel, at_reset)
         if len(ix) != n:
             info = self._scatter_info(info, ix)
-            full = np.zeros((n, *self.single_observation_space.shape), dtype=np.float32)
+            full = self._last_obs.copy()  # the others keep their last observation, as SyncVectorEnv
             full[ix] = obs
             obs = full
         self._last_obs = obs
@@ -647,4 +646,4 @@ class PMAJointVectorEnv(PMAVectorEnv):
         super().__init__(num_envs=num_envs, plant="joint", **kwargs)
 
 
-__all__ = ["AUTO_NUMPY_MIN_ENVS", "PMAJointVectorEnv", "PMALengthVectorEnv", "PMAVectorEnv", "spaces"]
+__all__ = ["AUTO_NUMPY_MIN_ENVS", "PMAJointVectorEnv", "PMALengthVectorEnv", "PMAVectorEnv"]
