@@ -26,9 +26,13 @@ def joint_length(alpha: Any, params: PMAParams) -> Any:
 
 
 def joint_external_force(z: Any, params: PMAParams) -> Any:
-    """External force of the joint Fext = ms*g*cos(alpha)/sin(alpha/2) (thesis eq. 4.47), N."""
-    alpha = joint_angle(z, params)
-    return params.ms * params.g * np.cos(alpha) / np.sin(alpha / 2.0)
+    """External force of the joint Fext = ms*g*cos(alpha)/sin(alpha/2) (thesis eq. 4.47), N.
+
+    With w = cos(alpha/2) = 1 + (z - z0)/L (4.42): cos(alpha) = 2w^2 - 1 and sin(alpha/2) =
+    sqrt(1 - w^2), so the force needs no trigonometric function of z (same value, faster).
+    """
+    w = 1.0 + (z - params.z0) / params.L
+    return params.ms * params.g * (2.0 * w * w - 1.0) / np.sqrt(1.0 - w * w)
 
 
 def joint_angle_rate(z: Any, zdot: Any, params: PMAParams) -> Any:

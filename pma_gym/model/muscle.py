@@ -9,7 +9,7 @@ from pma_gym.params import PMAParams
 
 def muscle_volume(z: Any, params: PMAParams) -> Any:
     """Muscle volume V(z) = a8*z - a9*z^3 (thesis eq. 4.8, A.16), m^3."""
-    return params.a8 * z - params.a9 * z**3
+    return params.a8 * z - params.a9 * (z * z * z)  # z*z*z: numpy's z**3 is a slow general power
 
 
 def muscle_volume_slope(z: Any, params: PMAParams) -> Any:

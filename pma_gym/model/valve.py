@@ -11,8 +11,12 @@ from pma_gym.params import PMAParams
 
 
 def thesis_flow_function(p: Any, params: PMAParams) -> Any:
-    """Flow function B(p) = a2*p^a4 - a3*p^a5 of the thesis valve (eq. 4.1-4.3, B.2), 1/(Pa^2...)."""
-    return params.a2 * p**params.a4 - params.a3 * p**params.a5
+    """Flow function B(p) = a2*p^a4 - a3*p^a5 of the thesis valve (eq. 4.1-4.3, B.2), s^2/m^2.
+
+    Evaluated as p^a4 * (a2 - a3*p): a5 = a4 + 1 by definition (A.23, A.24), so one power
+    instead of two, the same value up to rounding.
+    """
+    return p**params.a4 * (params.a2 - params.a3 * p)
 
 
 def thesis_mass_flow(u: Any, p: Any, params: PMAParams) -> Any:
