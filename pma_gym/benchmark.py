@@ -7,7 +7,9 @@ metrics of every policy are computed on the same 1 ms grid (``pma_gym.metrics``)
 
 Scenarios: the thesis ones (deterministic: a deterministic policy gives the same run for every
 seed, so each is run once) and the held-out ones of ``pma_gym.benchmark_scenarios`` (drawn from
-the seed, run once per seed). A ``nominal`` controller believes ``nominal_params(scenario)``.
+the seed, run once per seed). The ``nominal`` flatness controller believes ``nominal_params(scenario)``
+(the held-out set's design values, else the scenario's initial values); the PID's feed-forward
+keeps the parameters it was tuned at (``baselines.pid.NOMINAL``: 1.0 kg length, 0.75 kg joint).
 
 Outputs in ``--out``: ``runs.csv`` (one row per run), ``summary.csv`` (mean, std, n per policy
 and scenario), ``benchmark.md`` (tables: policies as rows, scenarios grouped as columns, best
@@ -105,8 +107,9 @@ class PolicySpec:
         if self.spec == "flatness-nominal":
             return FlatnessController(plant=scenario.plant, knowledge="nominal",
                                       params=nominal_params(scenario))
-        if self.spec == "pid":
-            return PID(plant=scenario.plant, params=nominal_params(scenario))
+        if self.spec == "pid":  # its feed-forward keeps the tuning point (baselines.pid.NOMINAL):
+            # given the thesis-2..5 initial 1.5 kg instead it leaves the working range within 0.08 s
+            return PID(plant=scenario.plant)
         if self._agent is None:
             from train.agent import AgentPolicy
 
