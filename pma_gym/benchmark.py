@@ -413,9 +413,10 @@ def plot_rms(path: Path, rows: Sequence[dict]) -> None:
         if not cols:
             ax.set_visible(False)
             continue
-        width = 0.8 / max(1, len(policies))
+        here = [p for p in policies if any((p, s) in agg for s in cols)]
+        width = 0.8 / max(1, len(here))
         x = np.arange(len(cols))
-        for i, p in enumerate(policies):
+        for i, p in enumerate(here):
             m = [agg.get((p, s), {key: (np.nan, np.nan, 0)})[key] for s in cols]
             ax.bar(x + i * width, [v[0] for v in m], width, yerr=[v[1] for v in m], label=p)
         ax.set_xticks(x + 0.4 - width / 2, cols, rotation=60, ha="right", fontsize=8)
@@ -423,7 +424,7 @@ def plot_rms(path: Path, rows: Sequence[dict]) -> None:
         ax.set_ylabel(f"RMS error, t >= {RMS_FROM} s [{unit}]")
         ax.set_title(f"{plant} scenarios")
         ax.grid(alpha=0.3, axis="y")
-    axes[-1].legend(fontsize=8)
+        ax.legend(fontsize=7, loc="upper left", ncol=2)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
