@@ -93,7 +93,10 @@ class AgentPolicy:
 
     def act(self, obs: np.ndarray, info: dict) -> np.ndarray:
         obs = np.asarray(obs, dtype=np.float32)
-        u_nom = float(self._ctrl.act(obs, info)[0]) if self._ctrl is not None else 0.0
+        u_nom = 0.0
+        if self._ctrl is not None:  # as ResidualWrapper._augment
+            u = float(self._ctrl.act(obs, info)[0])
+            u_nom = float(np.clip(np.nan_to_num(u), -self.u_max, self.u_max))
         if self._k % self._hold == 0:
             x = np.append(obs, u_nom / self.u_max).astype(np.float32) if self._ctrl is not None else obs
             action, _ = self.model.predict(self._normalize(x), deterministic=True)

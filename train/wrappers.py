@@ -55,7 +55,8 @@ class ResidualWrapper(gym.Wrapper):
 
     def _augment(self, obs: np.ndarray, info: dict) -> np.ndarray:
         self._obs, self._info = obs, info
-        self._u_nom = float(self.controller.act(obs, info)[0])
+        u = float(self.controller.act(obs, info)[0])  # NaN only at a non-finite terminal state
+        self._u_nom = float(np.clip(np.nan_to_num(u), -self.u_max, self.u_max))
         return np.append(obs, self._u_nom / self.u_max).astype(np.float32)
 
     def control_voltage(self, a: float) -> float:
