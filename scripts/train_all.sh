@@ -33,10 +33,12 @@ pair2() {  # started 12:25-12:27 UTC. SAC with fewer, smaller updates: the share
   wait
 }
 
-pair3() {  # started ~12:50 UTC, 22 minutes: a second training seed of the residual SAC, and PPO with
-           # a larger learning rate on issue 5's batched vector env (16 plants)
+pair3() {  # started 12:50-12:52 UTC: PPO with a larger learning rate on issue 5's batched vector
+           # env (16 plants), 22 minutes, and a second training seed of the residual SAC. That one
+           # diverged to NaN after 10k steps (a NaN nominal voltage at a non-finite terminal state,
+           # fixed in train/wrappers.py) and was restarted at 13:04 UTC with 20 minutes.
   $TRAIN --algo sac --env pma_gym/PMAJoint-v0 --residual --timesteps 500000 --seed 1 \
-    --out "$OUT/joint-sac-residual-seed1" --max-minutes 22 --hp eval_freq=5000 > "$OUT/logs/joint-sac-residual-seed1.log" 2>&1 &
+    --out "$OUT/joint-sac-residual-seed1" --max-minutes 20 --hp eval_freq=5000 > "$OUT/logs/joint-sac-residual-seed1.log" 2>&1 &
   $TRAIN --algo ppo --env pma_gym/PMAJoint-v0 --timesteps 3000000 --seed 0 --out "$OUT/joint-ppo-lr1e-3" \
     --max-minutes 22 --vec-env batched --hp learning_rate=1.0e-3 n_envs=16 n_steps=256 \
     > "$OUT/logs/joint-ppo-lr1e-3.log" 2>&1 &
