@@ -25,6 +25,7 @@ from typing import Any
 
 import numpy as np
 
+from baselines.protocol import check_positive
 from pma_gym.model.load import LOADS, joint_external_force_rate
 from pma_gym.model.muscle import muscle_volume, muscle_volume_slope
 from pma_gym.model.plant import net_force
@@ -49,7 +50,10 @@ def gains_from_poles(poles: Sequence[complex]) -> tuple[float, float, float]:
     K2 = -(P1+P2+P3), K1 = P1P2 + P2P3 + P1P3, K0 = -P1P2P3; poles -25, -25, -25 give
     (15625, 1875, 75) (Table 5.1). Complex poles must come as a conjugate pair.
     """
-    pts = [complex(p) for p in poles]
+    try:
+        pts = [complex(p) for p in poles]
+    except (TypeError, ValueError):
+        raise ValueError(f"poles = {poles!r}: need three numbers, complex ones conjugate") from None
     if len(pts) != 3:
         raise ValueError(f"poles = {poles!r}: need exactly three poles (the plant has order 3)")
     if any(p.real >= 0 for p in pts):
@@ -203,18 +207,16 @@ class FlatnessController:
         control_period: float | None = None,
     ) -> None:
         self.plant = _choice("plant", plant, ("length", "joint"))
+        self.gains = gains_from_poles(poles)
         self.poles = tuple(poles)
-        self.gains = gains_from_poles(self.poles)
         self.knowledge = _choice("knowledge", knowledge, KNOWLEDGE)
         self.acceleration = _choice("acceleration", acceleration, ACCELERATION)
         if params is not None and not isinstance(params, PMAParams):
             raise ValueError(f"params must be a PMAParams or None, got {params!r}")
         self.params = params or PMAParams()
-        if not (isinstance(u_max, (int, float)) and np.isfinite(u_max) and u_max > 0):
-            raise ValueError(f"u_max = {u_max!r} is not allowed; it must be a positive finite number")
-        self.u_max = float(u_max)
+        self.u_max = check_positive("u_max", u_max)
         self.valve = _choice("valve", valve, tuple(VALVE_INVERSES))
-        self.control_period = control_period
+        self.control_period = check_positive("control_period", control_period, allow_none=True)
         self._cached_dict: dict | None = None
         self._cached_params: PMAParams = self.params
         self._batch_cache: tuple[dict, PMAParams] | None = None

@@ -34,6 +34,7 @@ from typing import Any
 
 import numpy as np
 
+from baselines.protocol import check_positive
 from pma_gym.model.load import LOADS
 from pma_gym.model.plant import equilibrium_pressure
 from pma_gym.params import PMAParams
@@ -72,7 +73,7 @@ class PID:
         dt: float = 1e-3,
         control_period: float | None = None,
     ) -> None:
-        if plant not in _LOAD:
+        if not isinstance(plant, str) or plant not in _LOAD:
             raise ValueError(f"plant = {plant!r} is not allowed; valid values are {list(_LOAD)}")
         if gains is not None and (len(gains) != 4 or not all(np.isfinite(g) and g >= 0 for g in gains)):
             raise ValueError(f"gains = {gains!r} must be four finite numbers >= 0 (Kp, Ki, Kd, Kp_p)")
@@ -81,9 +82,9 @@ class PID:
         self.plant = plant
         self._gains_arg, self._params_arg = gains, params
         self.feedforward = bool(feedforward)
-        self.u_max = float(u_max)
-        self.dt = float(dt)
-        self.control_period = control_period
+        self.u_max = check_positive("u_max", u_max)
+        self.dt = check_positive("dt", dt)
+        self.control_period = check_positive("control_period", control_period, allow_none=True)
         self._integral = 0.0
         self._t_last: float | None = None
 

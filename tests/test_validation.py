@@ -11,7 +11,9 @@ import numpy as np
 import pytest
 
 import pma_gym  # noqa: F401  (registers the envs)
+from baselines import PID, FlatnessController
 from pma_gym.envs import PMAJointEnv, PMALengthEnv
+from pma_gym.envs.vector import PMAVectorEnv
 from pma_gym.model.plant import Plant
 from pma_gym.params import PMAParams
 from pma_gym.references import Constant, Sinusoid, SmoothStep, make_reference, random_smooth
@@ -586,3 +588,16 @@ def test_vector_env_bad_actions(actions):
     venv.reset(seed=0)
     with raises("actions", "finite voltages"):
         venv.step(actions)
+
+
+@pytest.mark.parametrize(
+    "make, match",
+    [(lambda: FlatnessController(poles=None), "poles"),
+     (lambda: FlatnessController(control_period=-1.0), "control_period"),
+     (lambda: PID(u_max=-1.0), "u_max"),
+     (lambda: PID(control_period=0.0), "control_period"),
+     (lambda: PMAVectorEnv(2, plant=[]), "plant")],
+)
+def test_controllers_and_vector_env_reject_bad_arguments(make, match):
+    with pytest.raises(ValueError, match=match):
+        make()

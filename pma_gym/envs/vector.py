@@ -93,7 +93,7 @@ class PMAVectorEnv(VectorEnv):
     ) -> None:
         if not isinstance(num_envs, (int, np.integer)) or isinstance(num_envs, bool) or num_envs < 1:
             raise ValueError(f"num_envs = {num_envs!r} is not allowed; it must be a positive integer")
-        if plant not in _ENV_CLASSES:
+        if not isinstance(plant, str) or plant not in _ENV_CLASSES:
             raise ValueError(f"plant = {plant!r}; valid plants are {sorted(_ENV_CLASSES)}")
         if render_mode is not None:
             raise ValueError(f"render_mode = {render_mode!r}; the vector env does not render (use None)")
