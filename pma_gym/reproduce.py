@@ -601,16 +601,50 @@ def reproduce(only: Sequence[str] | None = None, out: str | Path = DEFAULT_OUT, 
     return dict(trajectories=trajs, summaries=summ, claims=claims, files=files, wall_time=wall)
 
 
+COMPARE_KEYS = ("peak_error_1", "peak_error_2", "rms_error_after_onset", "max_abs_u")
+
+
+def valve_comparison(thesis: dict[str, Any], physical: dict[str, Any]) -> list[str]:
+    """Markdown lines: every run's figures with the thesis valve beside the physical one (issue 6)."""
+    held = [sum(c["holds"] for c in r["claims"]) for r in (thesis, physical)]
+    lines = ["", "## Thesis valve vs physical valve", "",
+             "The same runs with the physical valve (SPEC section 4: charging from the supply, exhausting "
+             "to ambient, choked flow), which the flatness controller inverts in place of the thesis "
+             f"valve. Thesis claims holding: {held[0]} of {len(thesis['claims'])} (thesis valve), "
+             f"{held[1]} of {len(physical['claims'])} (physical valve); the physical valve's own report "
+             "and figures are in [physical/](physical/report.md). Each cell: thesis / physical.", "",
+             "| run | " + " | ".join(COMPARE_KEYS) + " | ends (physical) |",
+             "|---|" + "---|" * (len(COMPARE_KEYS) + 1)]
+    for k, a in thesis["summaries"].items():
+        b = physical["summaries"][k]
+        cells = [f"{_fmt(a.get(key, math.nan))} / {_fmt(b.get(key, math.nan))}" for key in COMPARE_KEYS]
+        end = f"{b['termination_reason']} at {b['end_time']:.2f} s" if b["terminated"] else "full 9 s"
+        lines.append(f"| {k} | " + " | ".join(cells) + f" | {end} |")
+    return lines
+
+
+def _command(args: argparse.Namespace, valve: str, out: str) -> str:
+    words = [*(["--only", *args.only] if args.only else []), "--out", out, "--valve", valve]
+    return shlex.join(["pma-gym", "reproduce", *words] + (["--no-openloop"] if args.no_openloop else []))
+
+
 def _handle(args: argparse.Namespace) -> int:
-    command = "pma-gym reproduce" + "".join(
-        f" {a}" for a in [*(["--only", *args.only] if args.only else []), "--out", args.out,
-                          "--valve", args.valve] + (["--no-openloop"] if args.no_openloop else []))
-    res = reproduce(args.only, args.out, args.valve, args.jobs,
-                    openloop=False if args.no_openloop else None, dpi=args.dpi,
-                    progress=not args.quiet, command=shlex.join(shlex.split(command)))
-    held = sum(c["holds"] for c in res["claims"])
-    print(f"{len(res['trajectories'])} runs in {res['wall_time']:.1f} s; {held}/{len(res['claims'])} "
-          f"thesis claims hold; report: {Path(args.out) / 'report.md'}")
+    valves = ("thesis", "physical") if args.valve == "both" else (args.valve,)
+    results = {}
+    for valve in valves:
+        out = args.out if valve == valves[0] else str(Path(args.out) / "physical")
+        openloop = False if args.no_openloop or valve != valves[0] else None
+        command = _command(args, args.valve, args.out)
+        results[valve] = res = reproduce(args.only, out, valve, args.jobs, openloop=openloop, dpi=args.dpi,
+                                         progress=not args.quiet, command=command)
+        held = sum(c["holds"] for c in res["claims"])
+        print(f"{valve} valve: {len(res['trajectories'])} runs in {res['wall_time']:.1f} s; "
+              f"{held}/{len(res['claims'])} thesis claims hold; report: {Path(out) / 'report.md'}")
+    if args.valve == "both":
+        report = Path(args.out) / "report.md"
+        text = report.read_text().split("\n## Figures\n", 1)
+        side = "\n".join(valve_comparison(results["thesis"], results["physical"]))
+        report.write_text(text[0].rstrip("\n") + "\n" + side + "\n\n## Figures\n" + text[1])
     return 0
 
 
@@ -624,7 +658,9 @@ def register(subparsers: Any) -> None:
                    help="experiments to run, e.g. thesis-6 or 6 (thesis-1 runs its three masses); "
                         "with --only the open-loop figures are skipped")
     p.add_argument("--out", default=DEFAULT_OUT, help=f"output folder (default {DEFAULT_OUT})")
-    p.add_argument("--valve", default="thesis", choices=("thesis", "physical"), help="valve model")
+    p.add_argument("--valve", default="thesis", choices=("thesis", "physical", "both"),
+                   help="valve model; both: the thesis valve in OUT, the physical one in OUT/physical "
+                        "and a side-by-side table in OUT/report.md")
     p.add_argument("--jobs", type=int, default=1, help="worker processes (0: one per CPU; default 1)")
     p.add_argument("--no-openloop", action="store_true", help="skip the chapter-4 open-loop figures")
     p.add_argument("--dpi", type=int, default=90, help="PNG resolution (default 90)")
