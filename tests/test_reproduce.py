@@ -97,3 +97,15 @@ def test_python_m_entry_point(tmp_path):
                           str(tmp_path), "--quiet"], capture_output=True, text=True)
     assert res.returncode == 0, res.stderr
     assert (tmp_path / "exp_4.png").exists()
+
+
+def test_valve_both_writes_the_side_by_side_table(tmp_path):
+    from pma_gym.cli import main
+
+    args = ["reproduce", "--only", "thesis-6", "--valve", "both", "--out", str(tmp_path), "--quiet"]
+    assert main(args) == 0
+    report = (tmp_path / "report.md").read_text()
+    assert "## Thesis valve vs physical valve" in report
+    row = next(line for line in report.splitlines() if line.startswith("| thesis-6 |") and " / " in line)
+    assert row.count(" / ") == 4 and row.endswith("| full 9 s |")
+    assert (tmp_path / "physical" / "report.md").exists() and (tmp_path / "physical" / "exp_6.png").exists()
