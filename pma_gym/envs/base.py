@@ -279,33 +279,37 @@ class PMAEnv(gym.Env):
                 if self.render_mode == "human":
                     self.render()
                 return obs, reward, False, k1 >= self._n_steps, info
-        post, before = None, self.state
-        if self._kern is not None:  # the same model, compiled (pma_gym.model.fast)
-            p, z, zdot = self._kern.step(*self.state, u, self._table, 0, self.dt, self.substeps,
-                                         self._karnopp)
-            self._k += 1
-            if self._next_change < self._n_changes:
+        # a step that leaves the model's domain may pass through NaN; it is detected and reported
+        # (termination_reason), so numpy's warnings about it are noise
+        with np.errstate(all="ignore"):
+            post, before = None, self.state
+            if self._kern is not None:  # the same model, compiled (pma_gym.model.fast)
+                p, z, zdot = self._kern.step(*self.state, u, self._table, 0, self.dt, self.substeps,
+                                             self._karnopp)
+                self._k += 1
+                if self._next_change < self._n_changes:
+                    self._apply_schedule(self._k * self.dt)  # info at t shows the parameters acting from t on
+                code, stuck, zdot, zddot, y, ydot = self._kern.post(p, z, zdot, self._table, 0, self._karnopp,
+                                                                    False)
+                self.state = (p, z, zdot)
+                reason = fast.REASONS[code]
+                post = (zddot, y, ydot)
+            else:
+                p, z, zdot = self.plant.step(*self.state, u, self.params, self.dt, self.substeps)
+                self.state = (float(p), float(z), float(zdot))
+                self._k += 1
                 self._apply_schedule(self._k * self.dt)  # info at t shows the parameters acting from t on
-            code, stuck, zdot, zddot, y, ydot = self._kern.post(p, z, zdot, self._table, 0, self._karnopp,
-                                                                False)
-            self.state = (p, z, zdot)
-            reason = fast.REASONS[code]
-            post = (zddot, y, ydot)
-        else:
-            p, z, zdot = self.plant.step(*self.state, u, self.params, self.dt, self.substeps)
-            self.state = (float(p), float(z), float(zdot))
-            self._k += 1
-            self._apply_schedule(self._k * self.dt)  # info at t shows the parameters acting from t on
-            reason = self._termination_reason()
-            stuck = reason is None and bool(self.plant.stuck(*self.state, self.params))
-            if stuck:  # the stick phase holds the load: report the velocity as the model holds it
-                self.state = (self.state[0], self.state[1], 0.0)
-        if reason is not None and not all(map(math.isfinite, self.state)):
-            # the step diverged (e.g. vacuum under the thesis valve, or past the straight joint):
-            # never hand back NaN; each non-finite entry keeps its value from before the step
-            self.state = tuple(v if math.isfinite(v) else w for v, w in zip(self.state, before, strict=True))
-            stuck, post, reason = False, None, self._termination_reason() or reason
-        obs, info = self._observe(stuck, reason, post)
+                reason = self._termination_reason()
+                stuck = reason is None and bool(self.plant.stuck(*self.state, self.params))
+                if stuck:  # the stick phase holds the load: report the velocity as the model holds it
+                    self.state = (self.state[0], self.state[1], 0.0)
+            if reason is not None and not all(map(math.isfinite, self.state)):
+                # the step diverged (e.g. vacuum under the thesis valve, or past the straight joint):
+                # never hand back NaN; each non-finite entry keeps its value from before the step
+                self.state = tuple(v if math.isfinite(v) else w
+                                   for v, w in zip(self.state, before, strict=True))
+                stuck, post, reason = False, None, self._termination_reason() or reason
+            obs, info = self._observe(stuck, reason, post)
         terminated = reason is not None
         self._terminated, self._reason = terminated, reason
         reward = step_reward(info["error"], u, u_prev, terminated, self._n_steps - self._k + 1, self._scale,
