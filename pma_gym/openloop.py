@@ -157,6 +157,21 @@ def plot_openloop(trajs: dict[OpenLoopRun, Trajectory], out: Path, dpi: int = 90
     return files
 
 
+def _finish(fig: Any, ax: Any, xlabel: str, ylabel: str, title: str, path: Path, dpi: int) -> Path:
+    """Label, save and close one static figure."""
+    import matplotlib.pyplot as plt
+
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.set_title(title, fontsize=9)
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=dpi)
+    plt.close(fig)
+    return path
+
+
 def plot_static(out: Path, dpi: int = 90) -> list[Path]:
     """Fig. 4.3, 4.7, 4.9: static characteristics of muscle and joint."""
     import matplotlib.pyplot as plt
@@ -168,15 +183,9 @@ def plot_static(out: Path, dpi: int = 90) -> list[Path]:
     z = np.linspace(par.z_min, float(par.z_upper), 200)
     for p_bar in (1.5, 2.0, 2.5, 3.0, 4.0, 5.0):
         ax.plot(z * 1e3, muscle_force(p_bar * ATM, z, par), label=f"p = {p_bar:g} atm")
-    ax.set_xlabel("muscle length z [mm]")
-    ax.set_ylabel("muscle force Fm [N]")
-    ax.set_title("Fig. 4.3: static muscle force Fm = (p - p0) dV/dz (4.12)", fontsize=9)
-    ax.legend(fontsize=8)
-    ax.grid(alpha=0.3)
-    fig.tight_layout()
-    files.append(out / "fig_4_3.png")
-    fig.savefig(files[-1], dpi=dpi)
-    plt.close(fig)
+    files.append(_finish(fig, ax, "muscle length z [mm]", "muscle force Fm [N]",
+                         "Fig. 4.3: static muscle force Fm = (p - p0) dV/dz (4.12)",
+                         out / "fig_4_3.png", dpi))
     # Fig. 4.7: length over joint angle for three link lengths
     fig, ax = plt.subplots(figsize=(6.5, 4.0))
     alpha = np.linspace(0.0, math.pi, 200)
@@ -184,15 +193,9 @@ def plot_static(out: Path, dpi: int = 90) -> list[Path]:
         ax.plot(alpha, joint_length(alpha, par.with_changes(L=link)) * 1e3, label=f"L = {link * 100:g} cm")
     ax.axhline(par.z_min * 1e3, color="grey", ls=":", lw=1)
     ax.text(0.05, par.z_min * 1e3 + 0.5, "z_min", fontsize=8, color="grey")
-    ax.set_xlabel("joint angle alpha [rad]")
-    ax.set_ylabel("muscle length z [mm]")
-    ax.set_title("Fig. 4.7: muscle length over joint angle (4.43), z0 = 79 mm", fontsize=9)
-    ax.legend(fontsize=8)
-    ax.grid(alpha=0.3)
-    fig.tight_layout()
-    files.append(out / "fig_4_7.png")
-    fig.savefig(files[-1], dpi=dpi)
-    plt.close(fig)
+    files.append(_finish(fig, ax, "joint angle alpha [rad]", "muscle length z [mm]",
+                         "Fig. 4.7: muscle length over joint angle (4.43), z0 = 79 mm",
+                         out / "fig_4_7.png", dpi))
     # Fig. 4.9: external force over joint angle for several masses
     fig, ax = plt.subplots(figsize=(6.5, 4.0))
     alpha = np.linspace(0.1, 1.5, 200)
@@ -201,13 +204,7 @@ def plot_static(out: Path, dpi: int = 90) -> list[Path]:
         ax.plot(alpha, joint_external_force(joint_length(alpha, pm), pm), label=f"ms = {m:g} kg")
     ax.axhline(0.0, color="grey", lw=0.8)
     ax.set_ylim(-15, 60)
-    ax.set_xlabel("joint angle alpha [rad]")
-    ax.set_ylabel("external force Fext [N]")
-    ax.set_title("Fig. 4.9: external force of the joint (4.47); undefined at alpha = 0", fontsize=9)
-    ax.legend(fontsize=8)
-    ax.grid(alpha=0.3)
-    fig.tight_layout()
-    files.append(out / "fig_4_9.png")
-    fig.savefig(files[-1], dpi=dpi)
-    plt.close(fig)
+    files.append(_finish(fig, ax, "joint angle alpha [rad]", "external force Fext [N]",
+                         "Fig. 4.9: external force of the joint (4.47); undefined at alpha = 0",
+                         out / "fig_4_9.png", dpi))
     return files
