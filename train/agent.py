@@ -52,6 +52,9 @@ class AgentPolicy:
         self.control_period = float(hp.get("control_period", 0.01))
         stem = "best_model" if which == "best" and (self.folder / "best_model.zip").is_file() else "model"
         self.which = "best" if stem == "best_model" else "final"
+        if not (self.folder / f"{stem}.zip").is_file():
+            raise FileNotFoundError(f"{self.folder / (stem + '.zip')} not found (committed results keep only "
+                                    "best_model.zip; use which='best')")
         cls = {"ppo": PPO, "sac": SAC, "td3": TD3}[self.algo]
         self.model = cls.load(str(self.folder / f"{stem}.zip"), device="cpu")
         norm_file = self.folder / ("vecnormalize_best.pkl" if stem == "best_model" else "vecnormalize.pkl")
