@@ -6,6 +6,7 @@
 # thread each. To keep them immune to other people's uncommitted edits in the shared working tree
 # they ran from an export of a commit (git archive | tar -x -C /work/snap) with PYTHONPATH pointing
 # there; `python -m train ARGS` is `pma-gym train ARGS`. The revision is in each config.yml.
+# `--vec-env dummy` was the default then (now `auto`, the batched env for plain agents).
 #
 # Usage: scripts/train_all.sh [pair]   pair = 1 | 2 | 3 (default: all, pairs in sequence)
 # TRAIN='python -m train' is what ran; TRAIN defaults to the equivalent `pma-gym train`.
@@ -17,7 +18,7 @@ mkdir -p "$OUT/logs"
 
 pair1() {  # started 12:01-12:03 UTC
   $TRAIN --algo ppo --env pma_gym/PMAJoint-v0 --timesteps 3000000 --seed 0 --out "$OUT/joint-ppo" \
-    --max-minutes 24 --hp eval_freq=50000 > "$OUT/logs/joint-ppo.log" 2>&1 &
+    --max-minutes 24 --vec-env dummy --hp eval_freq=50000 > "$OUT/logs/joint-ppo.log" 2>&1 &
   $TRAIN --algo sac --env pma_gym/PMAJoint-v0 --residual --timesteps 500000 --seed 0 \
     --out "$OUT/joint-sac-residual" --max-minutes 24 > "$OUT/logs/joint-sac-residual.log" 2>&1 &
   wait
@@ -26,7 +27,7 @@ pair1() {  # started 12:01-12:03 UTC
 pair2() {  # started 12:25-12:27 UTC. SAC with fewer, smaller updates: the shared CPUs gave each run
            # about a quarter of a core, and the pure SAC of pair 1's settings would get ~25k steps
   $TRAIN --algo sac --env pma_gym/PMAJoint-v0 --timesteps 500000 --seed 0 --out "$OUT/joint-sac" \
-    --max-minutes 24 --hp train_freq=4 gradient_steps=1 batch_size=128 "policy_kwargs={net_arch: [64, 64]}" \
+    --max-minutes 24 --vec-env dummy --hp train_freq=4 gradient_steps=1 batch_size=128 "policy_kwargs={net_arch: [64, 64]}" \
     > "$OUT/logs/joint-sac.log" 2>&1 &
   $TRAIN --algo ppo --env pma_gym/PMAJoint-v0 --residual --timesteps 3000000 --seed 0 \
     --out "$OUT/joint-ppo-residual" --max-minutes 24 > "$OUT/logs/joint-ppo-residual.log" 2>&1 &

@@ -109,6 +109,10 @@ def test_each_algorithm_trains_saves_loads_and_benchmarks(tmp_path, algo):
     from train.agent import AgentPolicy
 
     out = _train(algo, tmp_path / algo, steps=600 if algo != "ppo" else 512, tensorboard=algo == "ppo")
+    import yaml
+
+    cfg = yaml.safe_load((out / "config.yml").read_text())
+    assert cfg["vec_env"] == "auto" and cfg["vec_env_class"] in ("PMASB3VecEnv", "DummyVecEnv")
     for f in ("model.zip", "config.yml", "vecnormalize.pkl", "best_model.zip", "vecnormalize_best.pkl"):
         assert (out / f).is_file(), f
     assert (out / "tb").is_dir() == (algo == "ppo")

@@ -25,8 +25,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--hp", nargs="*", default=[], metavar="KEY=VALUE", help="override hyperparameters")
     p.add_argument("--tensorboard", action="store_true", help="write TensorBoard logs to OUT/tb")
     p.add_argument("--threads", type=int, default=1, help="torch.set_num_threads (1 measured best)")
-    p.add_argument("--vec-env", default="dummy", choices=("dummy", "batched"),
-                   help="SB3 DummyVecEnv over single envs, or issue 5's batched vector env")
+    p.add_argument("--vec-env", default="auto", choices=("auto", "dummy", "batched"),
+                   help="issue 5's batched vector env (plain agents; 'auto' picks it where it can) or "
+                        "SB3's DummyVecEnv over single envs (the fallback, and the residual agents')")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--verbose", type=int, default=0)
     p.add_argument("--max-minutes", type=float, default=None, help="stop after this much wall time")

@@ -51,10 +51,19 @@ def env_factory(env_id: str, pipe: dict, scenario: Any):
     return make
 
 
-def build_vec_env(env_id: str, pipe: dict, n_envs: int, seed: int, scenario: Any, vec_env: str = "dummy"):
-    """SB3 VecEnv of ``n_envs`` agent envs with Monitor; ``vec_env``: "dummy" (or "batched")."""
+def build_vec_env(env_id: str, pipe: dict, n_envs: int, seed: int, scenario: Any, vec_env: str = "auto"):
+    """SB3 VecEnv of ``n_envs`` agent envs: "dummy" (DummyVecEnv over single envs with Monitor),
+    "batched" (issue 5's ``make_sb3_vec_env``, plain agents only) or "auto" (batched where possible)."""
     from stable_baselines3.common.env_util import make_vec_env
 
+    if vec_env == "auto":  # issue 5's batched env for plain agents, single envs for residual ones
+        vec_env = "dummy"
+        if not pipe.get("residual"):
+            try:
+                import pma_gym.envs.sb3  # noqa: F401
+                vec_env = "batched"
+            except ImportError:
+                pass
     if vec_env == "batched":
         if pipe.get("residual"):
             raise ValueError("vec_env = 'batched' has no residual agent; use 'dummy' with --residual")
@@ -66,7 +75,7 @@ def build_vec_env(env_id: str, pipe: dict, n_envs: int, seed: int, scenario: Any
                                 control_period=pipe.get("control_period", 0.01),
                                 env_kwargs=pipe.get("env_kwargs"))
     if vec_env != "dummy":
-        raise ValueError(f"vec_env = {vec_env!r} is not allowed; valid values are ['dummy', 'batched']")
+        raise ValueError(f"vec_env = {vec_env!r} is not allowed; valid are ['auto', 'dummy', 'batched']")
     return make_vec_env(env_factory(env_id, pipe, scenario), n_envs=n_envs, seed=seed)
 
 
@@ -83,7 +92,7 @@ def run_training(
     tensorboard: bool = False,
     threads: int = 1,
     progress_bar: bool = True,
-    vec_env: str = "dummy",
+    vec_env: str = "auto",
     verbose: int = 0,
     max_wall_s: float | None = None,
 ) -> Path:
@@ -114,6 +123,7 @@ def run_training(
     n_envs = int(pipe.get("n_envs", 1))
 
     venv = build_vec_env(env_id, pipe, n_envs, seed, sampler, vec_env)
+    vec_class = type(venv).__name__  # what "auto" resolved to
     held_out = FixedScenarioSet(eval_scenarios(sampler, int(pipe.get("eval_episodes", 8)),
                                                int(pipe.get("eval_seed", 12345))))
     from stable_baselines3.common.env_util import make_vec_env
@@ -155,7 +165,7 @@ def run_training(
     config = {
         "algo": algo, "env_id": env_id, "seed": int(seed), "residual": bool(residual),
         "hyperparams": hp, "git_revision": git_revision(), "torch_threads": int(threads),
-        "vec_env": vec_env, "plant": plant, "max_wall_s": max_wall_s,
+        "vec_env": vec_env, "vec_env_class": vec_class, "plant": plant, "max_wall_s": max_wall_s,
     }
     (out / "config.yml").write_text(yaml.safe_dump(config, sort_keys=False))
     t0, cpu0 = time.time(), time.process_time()
