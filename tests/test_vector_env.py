@@ -356,3 +356,24 @@ def test_sb3_ppo_and_sac_learn_on_the_batch() -> None:
     sac = SAC("MlpPolicy", sac_env, learning_starts=64, batch_size=64, seed=0, device="cpu")
     sac.learn(256)
     assert sac.num_timesteps >= 256
+
+
+def test_threads_give_the_same_numbers() -> None:
+    """``threads=2`` steps each plant alone on numba's thread pool: bit for bit the serial run."""
+    if not fast.HAVE_NUMBA:
+        pytest.skip("numba not installed")
+    runs = []
+    for threads in (1, 2):
+        env = PMAVectorEnv(8, plant="joint", scenario="random", backend="numba", threads=threads)
+        obs, info = env.reset(seed=3)
+        ctrl = FlatnessController()
+        rows = []
+        for _ in range(200):
+            obs, r, te, tr, info = env.step(ctrl.act_batch(obs, info))
+            rows.append(np.concatenate([info["p"], info["z"], r]))
+        runs.append(np.array(rows))
+    np.testing.assert_array_equal(runs[0], runs[1])
+    with pytest.raises(ValueError, match="threads"):
+        PMAVectorEnv(2, threads=0)
+    with pytest.raises(ValueError, match="numba backend"):
+        PMAVectorEnv(2, threads=2, backend="numpy")

@@ -77,6 +77,9 @@ class PMAVectorEnv(VectorEnv):
         backend: ``"numba"`` (all compiled), ``"numpy"`` (no numba at all), or ``"auto"``:
             numba when installed, with the integrator step in numpy from ``AUTO_NUMPY_MIN_ENVS``
             envs on (``self.backend`` says which); they agree to rounding.
+        threads: numba threads for the integrator step (``numba.prange``); 1 (default) keeps
+            one core free for the learner, 2 uses both cores of a small machine. Needs numba;
+            the numbers do not depend on it (each plant is stepped alone).
         **env_kwargs: the single env's arguments (friction, valve, dt, substeps, u_max,
             params, error_weight, effort_weight, rate_weight, termination_penalty, integrator).
     """
@@ -89,8 +92,11 @@ class PMAVectorEnv(VectorEnv):
         autoreset_mode: str | AutoresetMode = AutoresetMode.NEXT_STEP,
         backend: str = "auto",
         render_mode: str | None = None,
+        threads: int = 1,
         **env_kwargs: Any,
     ) -> None:
+        if not isinstance(threads, (int, np.integer)) or isinstance(threads, bool) or threads < 1:
+            raise ValueError(f"threads = {threads!r} is not allowed; it must be a positive integer")
         if not isinstance(num_envs, (int, np.integer)) or isinstance(num_envs, bool) or num_envs < 1:
             raise ValueError(f"num_envs = {num_envs!r} is not allowed; it must be a positive integer")
         if not isinstance(plant, str) or plant not in _ENV_CLASSES:
@@ -114,7 +120,10 @@ class PMAVectorEnv(VectorEnv):
         pr = self._proto
         compilable = pr.valve in ("thesis", "physical") and pr.integrator in ("rk4", "euler")
         use_numba = compilable and (backend == "numba" or (backend == "auto" and fast.HAVE_NUMBA))
-        numpy_physics = not use_numba or (backend == "auto" and n >= AUTO_NUMPY_MIN_ENVS)
+        if threads > 1 and not use_numba:
+            raise ValueError(f"threads = {threads!r} needs the numba backend (numba installed, backend "
+                             f"'auto' or 'numba'), got backend {backend!r}")
+        numpy_physics = not use_numba or (backend == "auto" and threads == 1 and n >= AUTO_NUMPY_MIN_ENVS)
         #: "numba", "numpy", or "numba+numpy-physics" (numpy's SIMD integrator step, numba for the rest)
         self.backend = "numpy" if not use_numba else "numba+numpy-physics" if numpy_physics else "numba"
 
@@ -135,6 +144,11 @@ class PMAVectorEnv(VectorEnv):
         self._kern = fast.kernels(load, pr.valve, pr.integrator) if use_numba else None
         self._finish = finish_kernel(load, pr.valve, pr.integrator) if use_numba else None
         self._numpy_physics = numpy_physics
+        self.threads = int(threads)
+        if self.threads > 1:
+            import numba
+
+            numba.set_num_threads(min(self.threads, numba.config.NUMBA_NUM_THREADS))
 
         # per-env state
         self._rngs: list[np.random.Generator | None] = [None] * n
@@ -236,8 +250,8 @@ class PMAVectorEnv(VectorEnv):
 
     def _physics(self, u: np.ndarray) -> None:
         if not self._numpy_physics:
-            self._kern.step_batch(self._p, self._z, self._zdot, u, self._table, self.dt, self.substeps,
-                                  self._is_karnopp)
+            step = self._kern.step_batch_parallel if self.threads > 1 else self._kern.step_batch
+            step(self._p, self._z, self._zdot, u, self._table, self.dt, self.substeps, self._is_karnopp)
         else:
             with np.errstate(all="ignore"):
                 p, z, zdot = self._plant.step(self._p, self._z, self._zdot, u, self._cols, self.dt,
