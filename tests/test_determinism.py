@@ -5,7 +5,6 @@ scenario; another seed gives another trajectory."""
 from __future__ import annotations
 
 import hashlib
-import inspect
 import os
 import subprocess
 import sys
@@ -15,6 +14,7 @@ import numpy as np
 import pytest
 
 from pma_gym.envs import PMALengthEnv
+from pma_gym.model import fast
 
 # One recorder, run both here (exec) and in the subprocesses, so both sides do the same thing.
 RECORDER = textwrap.dedent(
@@ -48,7 +48,8 @@ _ns: dict = {}
 exec(RECORDER, _ns)  # our own code, shared verbatim with the subprocess
 record = _ns["record"]
 
-BACKENDS = ["numba", "numpy"] if "backend" in inspect.signature(PMALengthEnv).parameters else [None]
+# numba is optional (the `fast` extra): without it only the numpy backend is tested
+BACKENDS = ["numba", "numpy"] if fast.HAVE_NUMBA else ["numpy"]
 CASES = [
     ("length", "karnopp", "thesis"),
     ("joint", "karnopp", "physical"),

@@ -5,7 +5,6 @@ finite and inside the observation space, or the episode has terminated with a
 
 from __future__ import annotations
 
-import inspect
 import warnings
 
 import numpy as np
@@ -14,11 +13,13 @@ from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
 from pma_gym.envs import PMAJointEnv, PMALengthEnv
+from pma_gym.model import fast
 from pma_gym.params import ATM
 
 REASONS = {"length_below_min", "length_above_max", "joint_straight", "non_finite_state"}
 # the compiled and the numpy path of the env (issue 5) where the env offers the choice
-BACKENDS = ["numba", "numpy"] if "backend" in inspect.signature(PMALengthEnv).parameters else [None]
+# numba is optional (the `fast` extra): without it only the numpy backend is tested
+BACKENDS = ["numba", "numpy"] if fast.HAVE_NUMBA else ["numpy"]
 COMBOS = [
     (env_cls, friction, valve, backend)
     for env_cls in (PMALengthEnv, PMAJointEnv)
