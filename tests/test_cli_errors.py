@@ -52,3 +52,15 @@ def test_bad_arguments_give_one_readable_line(args, fragments, tmp_path):
     assert last.startswith("pma-gym") and "error:" in last
     for f in fragments:
         assert f in last, f"{f!r} not in {last!r}"
+
+
+@pytest.mark.parametrize(
+    "config, fragment",
+    [("algo: ppo\n", "lacks ['env_id', 'hyperparams']"),
+     ("algo: ppo\nenv_id: pma_gym/PMAJoint-v0\nhyperparams: {}\n", "no best_model.zip or model.zip")],
+)
+def test_incomplete_agent_folder_fails_at_once(config, fragment, tmp_path):
+    (tmp_path / "config.yml").write_text(config)
+    res = pma_gym("benchmark", "--agent", str(tmp_path), "--quick")
+    assert res.returncode != 0 and "Traceback" not in res.stderr
+    assert fragment in res.stderr.strip().splitlines()[-1]

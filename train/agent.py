@@ -24,7 +24,16 @@ def load_config(folder: str | Path) -> dict:
     path = Path(folder) / "config.yml"
     if not path.is_file():
         raise FileNotFoundError(f"{path} not found: {folder!r} is not a `pma-gym train` output folder")
-    return yaml.safe_load(path.read_text())
+    try:
+        cfg = yaml.safe_load(path.read_text())
+    except yaml.YAMLError as exc:
+        raise ValueError(f"{path} is not valid YAML: {exc}") from None
+    missing = [k for k in ("algo", "env_id", "hyperparams") if not isinstance(cfg, dict) or k not in cfg]
+    if missing:
+        raise ValueError(f"{path} lacks {missing}: {str(folder)!r} is not a `pma-gym train` output folder")
+    if not any((Path(folder) / name).is_file() for name in ("best_model.zip", "model.zip")):
+        raise FileNotFoundError(f"{folder!r} holds no best_model.zip or model.zip (the trained agent)")
+    return cfg
 
 
 class AgentPolicy:
