@@ -368,44 +368,24 @@ def test_env_u_max(env_cls, value):
 
 
 @pytest.mark.parametrize("env_cls", ENVS)
-def test_env_friction(env_cls):
-    with raises("unknown friction", "'coulomb'", "'karnopp'", "'viscous'"):
-        env_cls(friction="coulomb")
-
-
-@pytest.mark.parametrize("env_cls", ENVS)
-def test_env_valve(env_cls):
-    with raises("unknown valve", "'ideal'", "'physical'", "'thesis'"):
-        env_cls(valve="ideal")
-
-
-@pytest.mark.parametrize("env_cls", ENVS)
-def test_env_integrator(env_cls):
-    with raises("unknown integrator", "'rk45'", "'euler'", "'rk4'"):
-        env_cls(integrator="rk45")
-
-
-@pytest.mark.parametrize("env_cls", ENVS)
-def test_env_scenario_unknown(env_cls):
-    with raises("unknown scenario", "'nope'", "'thesis-6'", "'random'"):
-        env_cls(scenario="nope")
+@pytest.mark.parametrize(
+    "kwargs, fragments",
+    [({"friction": "coulomb"}, ("unknown friction", "'coulomb'", "'karnopp'", "'viscous'")),
+     ({"valve": "ideal"}, ("unknown valve", "'ideal'", "'physical'", "'thesis'")),
+     ({"integrator": "rk45"}, ("unknown integrator", "'rk45'", "'euler'", "'rk4'")),
+     ({"scenario": "nope"}, ("unknown scenario", "'nope'", "'thesis-6'", "'random'")),
+     ({"render_mode": "ascii"}, ("render_mode", "'ascii'", "'human'", "'rgb_array'")),
+     ({"params": {"ms": -1}}, ("PMAParams.ms", "-1", "(0, inf)"))],
+    ids=lambda v: next(iter(v)) if isinstance(v, dict) else None,
+)
+def test_env_unknown_names_and_bad_values(env_cls, kwargs, fragments):
+    with raises(*fragments):
+        env_cls(**kwargs)
 
 
 def test_env_scenario_for_other_plant():
     with raises("'thesis-6'", "'joint'", "'length'"):
         PMALengthEnv(scenario="thesis-6")
-
-
-@pytest.mark.parametrize("env_cls", ENVS)
-def test_env_render_mode(env_cls):
-    with raises("render_mode", "'ascii'", "'human'", "'rgb_array'"):
-        env_cls(render_mode="ascii")
-
-
-@pytest.mark.parametrize("env_cls", ENVS)
-def test_env_params_bad_value(env_cls):
-    with raises("PMAParams.ms", "-1", "(0, inf)"):
-        env_cls(params={"ms": -1})
 
 
 @pytest.mark.parametrize("env_cls", ENVS)
