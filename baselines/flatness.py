@@ -25,12 +25,12 @@ from typing import Any
 
 import numpy as np
 
-from baselines.protocol import check_positive
 from pma_gym.model.load import LOADS, joint_external_force_rate
 from pma_gym.model.muscle import muscle_volume, muscle_volume_slope
 from pma_gym.model.plant import net_force
 from pma_gym.model.valve import physical_valve_voltage, thesis_flow_function
 from pma_gym.params import PMAParams
+from pma_gym.validation import check_positive
 
 #: the loads the controller knows, by the plant kind of the envs ("length" -> vertical mass)
 PLANT_LOADS = {"length": "vertical", "joint": "joint", "vertical": "vertical"}

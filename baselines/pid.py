@@ -34,10 +34,10 @@ from typing import Any
 
 import numpy as np
 
-from baselines.protocol import check_positive
 from pma_gym.model.load import LOADS
 from pma_gym.model.plant import equilibrium_pressure
 from pma_gym.params import PMAParams
+from pma_gym.validation import check_positive
 
 #: plant -> (Kp [Pa/m], Ki [Pa/(m s)], Kd [Pa s/m], Kp_p [V/Pa]); see the module docstring
 DEFAULT_GAINS: dict[str, tuple[float, float, float, float]] = {

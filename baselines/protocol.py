@@ -24,17 +24,6 @@ class Policy(Protocol):
     def act(self, obs: np.ndarray, info: dict) -> np.ndarray: ...
 
 
-def check_positive(name: str, value: Any, allow_none: bool = False) -> float | None:
-    """``value`` as a float if it is a positive finite number (or None where allowed), else ValueError."""
-    if value is None and allow_none:
-        return None
-    ok = isinstance(value, (int, float, np.number)) and not isinstance(value, bool)
-    if not (ok and np.isfinite(value) and value > 0):
-        allowed = "a positive finite number" + (" or None" if allow_none else "")
-        raise ValueError(f"{name} = {value!r} is not allowed; it must be {allowed}")
-    return float(value)
-
-
 class ConstantPolicy:
     """Holds one voltage: the open-loop experiments of thesis section 4.4."""
 

@@ -14,6 +14,7 @@ from pma_gym.model.load import angle_to_length_derivatives, joint_angle, joint_a
 from pma_gym.model.plant import Plant
 from pma_gym.params import PMAParams
 from pma_gym.scenarios import DEFAULT_SCENARIO, Scenario, ScenarioSampler, check_initial_length, get_scenario
+from pma_gym.validation import check_positive
 
 # Observation scaling: (centre, half-range) of each entry, per plant. Chosen so that the working
 # range and the thesis references land in about [-1, 1]; the Box is [-OBS_BOUND, OBS_BOUND].
@@ -65,13 +66,6 @@ def step_reward(
     return reward
 
 
-def _positive(name: str, value: Any, integer: bool = False) -> None:
-    ok = isinstance(value, (int, np.integer)) if integer else isinstance(value, (int, float, np.number))
-    if not ok or isinstance(value, bool) or not np.isfinite(value) or value <= 0:
-        kind = "a positive integer" if integer else "a positive finite number"
-        raise ValueError(f"{name} = {value!r} is not allowed; it must be {kind}")
-
-
 class PMAEnv(gym.Env):
     """Common machinery: scenario handling, integration, observation, reward, termination.
 
@@ -98,9 +92,9 @@ class PMAEnv(gym.Env):
         render_mode: str | None = None,
         backend: str = "auto",
     ) -> None:
-        _positive("dt", dt)
-        _positive("substeps", substeps, integer=True)
-        _positive("u_max", u_max)
+        check_positive("dt", dt)
+        check_positive("substeps", substeps, integer=True)
+        check_positive("u_max", u_max)
         for name, w in (("error_weight", error_weight), ("effort_weight", effort_weight),
                         ("rate_weight", rate_weight), ("termination_penalty", termination_penalty)):
             if not (isinstance(w, (int, float)) and np.isfinite(w) and w >= 0):

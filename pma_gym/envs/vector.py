@@ -49,6 +49,7 @@ from pma_gym.model.load import angle_to_length_derivatives, joint_angle, joint_a
 from pma_gym.model.plant import Plant
 from pma_gym.params import PARAM_NAMES
 from pma_gym.scenarios import ScenarioSampler, get_scenario
+from pma_gym.validation import check_positive
 
 #: from this many envs on, ``backend="auto"`` integrates with numpy (``Plant.step`` on arrays:
 #: numpy's SIMD pow/arccos beat numba's scalar libm calls on large batches) and keeps numba for
@@ -95,10 +96,8 @@ class PMAVectorEnv(VectorEnv):
         threads: int = 1,
         **env_kwargs: Any,
     ) -> None:
-        if not isinstance(threads, (int, np.integer)) or isinstance(threads, bool) or threads < 1:
-            raise ValueError(f"threads = {threads!r} is not allowed; it must be a positive integer")
-        if not isinstance(num_envs, (int, np.integer)) or isinstance(num_envs, bool) or num_envs < 1:
-            raise ValueError(f"num_envs = {num_envs!r} is not allowed; it must be a positive integer")
+        check_positive("threads", threads, integer=True)
+        check_positive("num_envs", num_envs, integer=True)
         if not isinstance(plant, str) or plant not in _ENV_CLASSES:
             raise ValueError(f"plant = {plant!r}; valid plants are {sorted(_ENV_CLASSES)}")
         if render_mode is not None:

@@ -1,0 +1,22 @@
+"""The one check for positive arguments shared by envs, controllers and commands."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+
+def check_positive(name: str, value: Any, integer: bool = False, allow_none: bool = False) -> Any:
+    """``value`` if it is a positive finite number (an integer with ``integer``; None where allowed).
+
+    Raises ValueError naming the argument, the value given and what is allowed; bools are refused.
+    """
+    if value is None and allow_none:
+        return None
+    ok = isinstance(value, (int, np.integer)) if integer else isinstance(value, (int, float, np.number))
+    if not ok or isinstance(value, bool) or not np.isfinite(value) or value <= 0:
+        allowed = ("a positive integer" if integer else "a positive finite number") + (
+            " or None" if allow_none else "")
+        raise ValueError(f"{name} = {value!r} is not allowed; it must be {allowed}")
+    return int(value) if integer else float(value)
