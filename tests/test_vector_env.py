@@ -155,21 +155,6 @@ def test_batch_equals_single_envs_other_arguments(backend: str) -> None:
     assert _run_side_by_side("length", backend, 300, "flatness", **kw) >= 2
 
 
-@pytest.mark.parametrize("plant", ["length", "joint"])
-def test_batch_equals_single_envs_hybrid(plant: str, monkeypatch: pytest.MonkeyPatch) -> None:
-    """``backend="auto"`` on a large batch: numpy integrates, numba does the rest (1e-12)."""
-    if not fast.HAVE_NUMBA:
-        pytest.skip("numba not installed")
-    import pma_gym.envs.vector as vector
-
-    monkeypatch.setattr(vector, "AUTO_NUMPY_MIN_ENVS", 1)
-    # numpy's and libm's transcendental functions differ in the last bit; zddot = (F_net - C*zdot)/ms
-    # cancels to ~1e-4 of its terms, so it agrees to ~1e-12 * 1e4 here
-    monkeypatch.setitem(RTOL, "rtol", 1e-8)
-    assert PMAVectorEnv(2, plant=plant).backend == "numba+numpy-physics"
-    assert _run_side_by_side(plant, "auto", 400, "random") >= 2
-
-
 def test_backends_agree() -> None:
     if not fast.HAVE_NUMBA:
         pytest.skip("numba not installed")

@@ -3,10 +3,10 @@
 The N plants share one valve, integrator and plant kind; each has its own scenario (reference,
 parameters and parameter schedule), friction law, seed and random generator. Physics comes from
 the same model as the single env: ``Plant.step`` on arrays (``backend="numpy"``), or the numba
-kernels of ``pma_gym.model.fast`` compiled from the same functions (``backend="numba"``; the
-default ``"auto"`` uses them, and from ``AUTO_NUMPY_MIN_ENVS`` envs on integrates with numpy,
-whose SIMD functions win on large batches). With ``backend="numba"`` env i is bit for bit the
-single env (same kernel); the other backends agree with it to rounding.
+kernels of ``pma_gym.model.fast`` compiled from the same functions (``backend="numba"``, which
+the default ``"auto"`` picks when numba is installed; their loop over plants runs as SIMD code).
+With numba env i is bit for bit the single numba env (same kernels); numpy agrees with it to
+rounding.
 Observation, reward, termination and ``info`` are those of ``PMALengthEnv`` / ``PMAJointEnv``,
 batched: ``info`` is a dict of arrays with ``_key`` masks, as gymnasium's vector envs give;
 ``ref`` and ``ref_output`` are ``(N, 4)`` float arrays, ``params`` a dict of ``(N,)`` arrays,
@@ -51,11 +51,6 @@ from pma_gym.params import PARAM_NAMES
 from pma_gym.scenarios import ScenarioSampler, get_scenario
 from pma_gym.validation import check_positive
 
-#: from this many envs on, ``backend="auto"`` integrates with numpy (``Plant.step`` on arrays:
-#: numpy's SIMD pow/arccos beat numba's scalar libm calls on large batches) and keeps numba for
-#: the rest of the step
-AUTO_NUMPY_MIN_ENVS = 2048
-
 _ENV_CLASSES: dict[str, type[PMAEnv]] = {"length": PMALengthEnv, "joint": PMAJointEnv}
 _REASON_CODE = {r: c for c, r in enumerate(fast.REASONS)}
 
@@ -75,9 +70,8 @@ class PMAVectorEnv(VectorEnv):
             sequence of N of them.
         autoreset_mode: ``"next_step"`` (default), ``"same_step"`` or ``"disabled"``
             (``gymnasium.vector.AutoresetMode`` values work too).
-        backend: ``"numba"`` (all compiled), ``"numpy"`` (no numba at all), or ``"auto"``:
-            numba when installed, with the integrator step in numpy from ``AUTO_NUMPY_MIN_ENVS``
-            envs on (``self.backend`` says which); they agree to rounding.
+        backend: ``"numba"`` (compiled kernels), ``"numpy"`` (no numba at all), or ``"auto"``
+            (default): numba when installed (``self.backend`` says which); they agree to rounding.
         threads: numba threads for the integrator step (``numba.prange``); 1 (default) keeps
             one core free for the learner, 2 uses both cores of a small machine. Needs numba;
             the numbers do not depend on it (each plant is stepped alone).
@@ -122,9 +116,8 @@ class PMAVectorEnv(VectorEnv):
         if threads > 1 and not use_numba:
             raise ValueError(f"threads = {threads!r} needs the numba backend (numba installed, backend "
                              f"'auto' or 'numba'), got backend {backend!r}")
-        numpy_physics = not use_numba or (backend == "auto" and threads == 1 and n >= AUTO_NUMPY_MIN_ENVS)
-        #: "numba", "numpy", or "numba+numpy-physics" (numpy's SIMD integrator step, numba for the rest)
-        self.backend = "numpy" if not use_numba else "numba+numpy-physics" if numpy_physics else "numba"
+        #: "numba" or "numpy"
+        self.backend = "numba" if use_numba else "numpy"
 
         self.num_envs = n
         self.plant_kind = plant
@@ -142,7 +135,7 @@ class PMAVectorEnv(VectorEnv):
         self._plant = Plant(load=load, valve=pr.valve, friction=self._stick_test, integrator=pr.integrator)
         self._kern = fast.kernels(load, pr.valve, pr.integrator) if use_numba else None
         self._finish = finish_kernel(load, pr.valve, pr.integrator) if use_numba else None
-        self._numpy_physics = numpy_physics
+        self._numpy_physics = not use_numba
         self.threads = int(threads)
         if self.threads > 1:
             import numba
@@ -659,4 +652,4 @@ class PMAJointVectorEnv(PMAVectorEnv):
         super().__init__(num_envs=num_envs, plant="joint", **kwargs)
 
 
-__all__ = ["AUTO_NUMPY_MIN_ENVS", "PMAJointVectorEnv", "PMALengthVectorEnv", "PMAVectorEnv"]
+__all__ = ["PMAJointVectorEnv", "PMALengthVectorEnv", "PMAVectorEnv"]

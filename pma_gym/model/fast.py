@@ -41,6 +41,8 @@ from pma_gym.params import PARAM_NAMES, PMAParams
 try:  # optional dependency: the `fast` extra
     import numba
 
+    from pma_gym.model import fast_math
+
     HAVE_NUMBA = True
 except ImportError:  # pragma: no cover - exercised only without numba
     numba = None
@@ -96,11 +98,18 @@ if HAVE_NUMBA:
     def _ones_like(x):
         return 1.0
 
+    @_njit
+    def _asarray(x):  # a scalar stays a scalar (a 0-d array would be allocated on every call)
+        return x
+
     _np_scalar = types.ModuleType("pma_gym_numpy_scalar")
     _np_scalar.__dict__.update({k: getattr(np, k) for k in dir(np) if not k.startswith("__")})
     _np_scalar.where = _where
     _np_scalar.clip = _clip
     _np_scalar.ones_like = _ones_like
+    _np_scalar.asarray = _asarray  # numba's ~ on a bool is logical not, as numpy's on a bool array
+    _np_scalar.power = fast_math.power  # vectorisable, unlike the C library's pow
+    _np_scalar.sqrt = fast_math.sqrt
 
     @_njit
     def _never_stuck(zdot, f_net, params):  # friction.never_stuck on one plant
@@ -113,20 +122,24 @@ if HAVE_NUMBA:
         (keyed by the compiled function's own file only) never serves code inlined from an older
         version of another model file."""
         h = hashlib.sha1()
-        for mod in (_valve, _muscle, _load, _friction, _plant, _integrators, _params, sys.modules[__name__]):
+        for mod in (_valve, _muscle, _load, _friction, _plant, _integrators, _params, fast_math,
+                    sys.modules[__name__]):
             with open(mod.__file__, "rb") as fh:
                 h.update(fh.read())
         return h.hexdigest()[:12]
 
     _HASH = _source_hash()
 
-    def _clone(fn: Callable, glb: dict, tag: str, parallel: bool = False) -> Any:
-        """``fn``'s code bound to the globals ``glb``, numba-compiled (cached on disk by name)."""
+    def _clone(fn: Callable, glb: dict, tag: str, parallel: bool = False, inline: bool = False) -> Any:
+        """``fn``'s code bound to the globals ``glb``, numba-compiled (cached on disk by name).
+
+        ``inline``: LLVM's ``alwaysinline`` (numba's ``forceinline``): LLVM's own cost model leaves
+        the larger model functions as calls, and only a fully inlined loop over plants vectorises.
+        """
         clone = types.FunctionType(fn.__code__, glb, fn.__name__, fn.__defaults__, fn.__closure__)
         clone.__qualname__ = f"{fn.__qualname__}_{tag}{_HASH}"
-        if parallel:
-            return numba.njit(cache=True, nogil=True, error_model="numpy", parallel=True)(clone)
-        return _njit(clone)
+        return numba.njit(cache=True, nogil=True, error_model="numpy", parallel=parallel,
+                          forceinline=inline)(clone)
     _COMPILED: dict[Callable, Any] = {}
 
     def jit_model(fn: Callable) -> Any:
@@ -142,7 +155,7 @@ if HAVE_NUMBA:
             dep = glb.get(name)
             if isinstance(dep, types.FunctionType) and models.get(name) is dep:
                 glb[name] = jit_model(dep)
-        _COMPILED[fn] = _clone(fn, glb, "")
+        _COMPILED[fn] = _clone(fn, glb, "", inline=True)
         return _COMPILED[fn]
 
     @_njit
@@ -167,7 +180,7 @@ if HAVE_NUMBA:
     # ---- kernel templates: plain functions whose globals (load_force, mass_flow, JOINT, RK4, ...)
     # ---- are bound per plant by ``kernels``; numba treats the bools as compile-time constants
     load_force = mass_flow = karnopp = net_force = state_derivative = None
-    joint_angle = joint_angle_rate = stuck_at = derivative = step = post = None
+    joint_angle = joint_angle_rate = stuck_at = derivative = substep = step = post = None
     JOINT = RK4 = False
     prange = range
 
@@ -180,25 +193,29 @@ if HAVE_NUMBA:
         mdot = mass_flow(u, p, par)
         return state_derivative(p, z, zdot, mdot, load_force(z, par), stuck, par)
 
+    def _t_substep(p, z, zdot, u, par, h, is_karnopp):
+        """One substep of Plant.step with rk4_step / euler_step, operation for operation."""
+        f_load = load_force(z, par)  # the stick test's load force is the first stage's too
+        s = karnopp(zdot, net_force(p, z, f_load, par), par) if is_karnopp else False  # stuck_at
+        zdot = 0.0 if s else zdot
+        k1 = state_derivative(p, z, zdot, mass_flow(u, p, par), f_load, s, par)  # derivative
+        if RK4:
+            k2 = derivative(p + 0.5 * h * k1[0], z + 0.5 * h * k1[1], zdot + 0.5 * h * k1[2], u, par, s)
+            k3 = derivative(p + 0.5 * h * k2[0], z + 0.5 * h * k2[1], zdot + 0.5 * h * k2[2], u, par, s)
+            k4 = derivative(p + h * k3[0], z + h * k3[1], zdot + h * k3[2], u, par, s)
+            w = h / 6.0
+            p = p + w * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0])
+            z = z + w * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1])
+            zdot = zdot + w * (k1[2] + 2.0 * k2[2] + 2.0 * k3[2] + k4[2])
+            return p, z, zdot
+        return p + h * k1[0], z + h * k1[1], zdot + h * k1[2]
+
     def _t_step(p, z, zdot, u, c, i, dt, substeps, is_karnopp):
-        """Plant.step with rk4_step / euler_step, operation for operation."""
+        """Plant.step of plant ``i``: ``substeps`` substeps of dt/substeps."""
         par = _par(c, i)
         h = dt / substeps
         for _ in range(substeps):
-            f_load = load_force(z, par)  # the stick test's load force is the first stage's too
-            s = karnopp(zdot, net_force(p, z, f_load, par), par) if is_karnopp else False  # stuck_at
-            zdot = 0.0 if s else zdot
-            k1 = state_derivative(p, z, zdot, mass_flow(u, p, par), f_load, s, par)  # derivative
-            if RK4:
-                k2 = derivative(p + 0.5 * h * k1[0], z + 0.5 * h * k1[1], zdot + 0.5 * h * k1[2], u, par, s)
-                k3 = derivative(p + 0.5 * h * k2[0], z + 0.5 * h * k2[1], zdot + 0.5 * h * k2[2], u, par, s)
-                k4 = derivative(p + h * k3[0], z + h * k3[1], zdot + h * k3[2], u, par, s)
-                w = h / 6.0
-                p = p + w * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0])
-                z = z + w * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1])
-                zdot = zdot + w * (k1[2] + 2.0 * k2[2] + 2.0 * k3[2] + k4[2])
-            else:
-                p, z, zdot = p + h * k1[0], z + h * k1[1], zdot + h * k1[2]
+            p, z, zdot = substep(p, z, zdot, u, par, h, is_karnopp)
         return p, z, zdot
 
     def _t_post(p, z, zdot, c, i, is_karnopp, at_reset):
@@ -244,9 +261,13 @@ if HAVE_NUMBA:
         return code, stuck, zdot, zddot, y, ydot
 
     def _t_step_batch(p, z, zdot, u, c, dt, substeps, is_karnopp):
-        """Step N plants in place (``prange``: numba's parallel loop in the threaded variant)."""
-        for i in prange(p.shape[0]):
-            p[i], z[i], zdot[i] = step(p[i], z[i], zdot[i], u[i], c, i, dt, substeps, is_karnopp[i])
+        """Step N plants in place, the substep loop outside the loop over plants: that inner loop
+        has no branch LLVM cannot turn into selects, so it runs as SIMD code over plants
+        (``prange``: numba's parallel loop in the threaded variant)."""
+        h = dt / substeps
+        for _ in range(substeps):
+            for i in prange(p.shape[0]):
+                p[i], z[i], zdot[i] = substep(p[i], z[i], zdot[i], u[i], _par(c, i), h, is_karnopp[i])
 
     def _t_post_batch(p, z, zdot, c, is_karnopp, at_reset, code, stuck, zddot, y, ydot):
         """``post`` for N plants: zdot in place, the rest into the given arrays."""
@@ -255,9 +276,11 @@ if HAVE_NUMBA:
                 p[i], z[i], zdot[i], c, i, is_karnopp[i], at_reset[i])
 
     _TEMPLATES = {
-        "stuck_at": _t_stuck_at, "derivative": _t_derivative, "step": _t_step, "post": _t_post,
+        "stuck_at": _t_stuck_at, "derivative": _t_derivative, "substep": _t_substep, "step": _t_step,
+        "post": _t_post,
         "step_batch": _t_step_batch, "post_batch": _t_post_batch,
     }
+    _INLINED = ("stuck_at", "derivative", "substep")  # called from the loops over plants
     _KERNELS: dict[tuple, Any] = {}
 
     def kernels(load: str, valve: str, integrator: str) -> types.SimpleNamespace:
@@ -286,7 +309,7 @@ if HAVE_NUMBA:
         )
         tag = f"{load}_{valve}_{integrator}_"
         for name, template in _TEMPLATES.items():
-            glb[name] = _clone(template, glb, tag)
+            glb[name] = _clone(template, glb, tag, inline=name in _INLINED)
         out = types.SimpleNamespace(**{name: glb[name] for name in _TEMPLATES})
         par_glb = dict(glb, prange=numba.prange)  # the batch loops over threads
         for name in ("step_batch", "post_batch"):

@@ -14,9 +14,10 @@ def thesis_flow_function(p: Any, params: PMAParams) -> Any:
     """Flow function B(p) = a2*p^a4 - a3*p^a5 of the thesis valve (eq. 4.1-4.3, B.2), s^2/m^2.
 
     Evaluated as p^a4 * (a2 - a3*p): a5 = a4 + 1 by definition (A.23, A.24), so one power
-    instead of two, the same value up to rounding.
+    instead of two, the same value up to rounding. ``np.power`` rather than ``**`` so that the
+    numba kernels can put their vectorisable power in its place (``pma_gym.model.fast_math``).
     """
-    return p**params.a4 * (params.a2 - params.a3 * p)
+    return np.power(p, params.a4) * (params.a2 - params.a3 * p)
 
 
 def thesis_mass_flow(u: Any, p: Any, params: PMAParams) -> Any:
@@ -34,10 +35,11 @@ def _orifice_flow_density(r: Any, params: PMAParams) -> Any:
     Subsonic for r > b, choked (constant) for r <= b, b = (2/(eta+1))^(eta/(eta-1)).
     """
     eta, rt = params.eta, params.R * params.T
-    b = (2 / (eta + 1)) ** (eta / (eta - 1))
+    b = np.power(2 / (eta + 1), eta / (eta - 1))
     rc = np.clip(r, b, 1.0)  # the subsonic branch evaluated at the choking ratio is the choked value
     # r^(2/eta) >= r^((eta+1)/eta) on [b, 1]; the floor only guards rounding next to r = 1
-    return np.sqrt(np.maximum(2 * eta / (rt * (eta - 1)) * (rc ** (2 / eta) - rc ** ((eta + 1) / eta)), 0.0))
+    bracket = np.power(rc, 2 / eta) - np.power(rc, (eta + 1) / eta)
+    return np.sqrt(np.maximum(2 * eta / (rt * (eta - 1)) * bracket, 0.0))
 
 
 def physical_mass_flow(u: Any, p: Any, params: PMAParams) -> Any:
