@@ -84,3 +84,23 @@ def test_hand_values() -> None:
     assert _power(1e5, 2 / 1.4) == pytest.approx(1e5 ** (2 / 1.4), rel=4.5e-16)
     assert _power(-8.0, 3.0) == pytest.approx(-512.0, rel=2.3e-16)
     assert np.isnan(_power(-8.0, 1 / 3))
+
+
+@numba.njit(error_model="numpy")
+def _arccos_loop(x, out):
+    for i in range(x.shape[0]):
+        out[i] = fast_math.arccos(x[i])
+
+
+def test_arccos_within_an_ulp_and_its_domain() -> None:
+    x = np.concatenate([np.random.default_rng(3).uniform(-1.0, 1.0, 100000), np.linspace(-1, 1, 2001)])
+    got = np.empty_like(x)
+    _arccos_loop(x, got)
+    assert np.all(np.abs(got - np.arccos(x)) <= np.spacing(np.arccos(x)))
+    edge = np.array([1.0, -1.0, 0.0, 0.5, -0.5, 1.0 + 2.2e-16, -1.0 - 2.2e-16, np.nan, np.inf])
+    out = np.empty_like(edge)
+    _arccos_loop(edge, out)
+    assert out[0] == 0.0 and out[1] == math.pi and out[2] == pytest.approx(math.pi / 2, rel=1e-16)
+    assert out[3] == pytest.approx(math.pi / 3, rel=2.3e-16)
+    assert out[4] == pytest.approx(2 * math.pi / 3, rel=2.3e-16)
+    assert np.all(np.isnan(out[5:]))

@@ -26,16 +26,14 @@ post = observation_entries = step_reward = step = None  # bound per plant by ``f
 
 def _t_finish(p, z, zdot, c, is_karnopp, at_reset, ref, u, u_prev, k, n_steps, scale, u_max, weights,
               penalty, obs, reward, error, code, stuck, zddot, y, terminated, truncated, bad):
+    """Every output is written for every env, without early exits, so the loop vectorises; the
+    caller overwrites all outputs of the envs flagged ``bad`` (``PMAVectorEnv._finish_step``)."""
     for i in range(p.shape[0]):
         cd, s, v, acc, yy, yd = post(p[i], z[i], zdot[i], c, i, is_karnopp[i], at_reset[i])
         zdot[i] = v
         code[i] = cd
-        if cd != 0 and not (math.isfinite(p[i]) and math.isfinite(z[i]) and math.isfinite(v)):
-            bad[i] = True  # patched by the caller
-            continue
-        bad[i] = False
-        if cd != 0 and not math.isfinite(acc):  # past the range (Fext undefined): no NaN
-            acc = 0.0
+        bad[i] = cd != 0 and not (math.isfinite(p[i]) and math.isfinite(z[i]) and math.isfinite(v))
+        acc = acc if (cd == 0 or math.isfinite(acc)) else 0.0  # past the range (Fext undefined): no NaN
         e = yy - ref[0, i]
         ef = e if math.isfinite(e) else 0.0
         o = observation_entries(p[i], yy, yd, e, ref[0, i], ref[1, i], ref[2, i], ref[3, i], u[i], scale,
@@ -43,15 +41,11 @@ def _t_finish(p, z, zdot, c, is_karnopp, at_reset, ref, u, u_prev, k, n_steps, s
         for j in range(9):
             obs[i, j] = o[j]
         term = cd != 0
-        if at_reset[i]:
-            reward[i] = 0.0
-            terminated[i] = False
-            truncated[i] = False
-        else:
-            reward[i] = step_reward(ef, u[i], u_prev[i], term, n_steps[i] - k[i] + 1, scale, u_max, weights,
-                                    penalty)
-            terminated[i] = term
-            truncated[i] = (not term) and k[i] >= n_steps[i]
+        r = step_reward(ef, u[i], u_prev[i], term, n_steps[i] - k[i] + 1, scale, u_max, weights, penalty)
+        reset = at_reset[i]
+        reward[i] = 0.0 if reset else r
+        terminated[i] = term and not reset
+        truncated[i] = not (reset or term) and k[i] >= n_steps[i]
         stuck[i] = s
         zddot[i] = acc
         y[i] = yy
@@ -106,13 +100,13 @@ def finish_kernel(load: str, valve: str, integrator: str) -> Any:
         k = fast.kernels(load, valve, integrator)
         tag = _source_tag()
         obs_glb = dict(_base.__dict__)
-        obs_glb["_bound"] = fast._clone(_base._bound, obs_glb, tag)
+        obs_glb["_bound"] = fast._clone(_base._bound, obs_glb, tag, inline=True)
         glb = dict(globals())
         glb.update(
             post=k.post,
             step=k.step,
-            observation_entries=fast._clone(_base.observation_entries, obs_glb, tag),
-            step_reward=fast._clone(_base.step_reward, dict(_base.__dict__), tag),
+            observation_entries=fast._clone(_base.observation_entries, obs_glb, tag, inline=True),
+            step_reward=fast._clone(_base.step_reward, dict(_base.__dict__), tag, inline=True),
         )
         _GLOBALS[key] = glb
         _FINISH[key] = fast._clone(_t_finish, glb, f"{load}_{valve}_{integrator}_{tag}")

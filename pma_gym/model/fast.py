@@ -110,6 +110,7 @@ if HAVE_NUMBA:
     _np_scalar.asarray = _asarray  # numba's ~ on a bool is logical not, as numpy's on a bool array
     _np_scalar.power = fast_math.power  # vectorisable, unlike the C library's pow
     _np_scalar.sqrt = fast_math.sqrt
+    _np_scalar.arccos = fast_math.arccos
 
     @_njit
     def _never_stuck(zdot, f_net, params):  # friction.never_stuck on one plant
@@ -280,7 +281,7 @@ if HAVE_NUMBA:
         "post": _t_post,
         "step_batch": _t_step_batch, "post_batch": _t_post_batch,
     }
-    _INLINED = ("stuck_at", "derivative", "substep")  # called from the loops over plants
+    _INLINED = ("stuck_at", "derivative", "substep", "step", "post")  # called from loops over plants
     _KERNELS: dict[tuple, Any] = {}
 
     def kernels(load: str, valve: str, integrator: str) -> types.SimpleNamespace:

@@ -10,8 +10,7 @@ fdlibm's ``__ieee754_log`` and ``__ieee754_exp`` (the same coefficients, within 
 from the C library's by rounding. Special inputs take the IEEE answers of ``pow`` through
 selects, not branches.
 
-Only ``np.power`` and ``np.sqrt`` of the model are replaced (``fast._np_scalar``); ``arccos`` of
-the joint angle is left to the C library: it is evaluated once per step, not per RK4 stage.
+``fast._np_scalar`` puts ``power``, ``sqrt`` and ``arccos`` in the place of numpy's.
 """
 
 from __future__ import annotations
@@ -173,3 +172,31 @@ def power(x, a):
     y = y if x == x else (1.0 if a == 0.0 else _NAN)
     y = y if a == a else (1.0 if x == 1.0 else _NAN)
     return y
+
+
+# fdlibm e_acos.c: acos(x) = pi/2 - (x + x*R(x^2)) near 0, 2*asin(sqrt((1 - |x|)/2)) beyond 0.5
+PS0, PS1, PS2 = 1.66666666666666657415e-01, -3.25565818622400915405e-01, 2.01212532134862925881e-01
+PS3, PS4, PS5 = -4.00555345006794114027e-02, 7.91534994289814532176e-04, 3.47933107596021167570e-05
+QS1, QS2, QS3 = -2.40339491173441421878e00, 2.02094576023350569471e00, -6.88283971605453293030e-01
+QS4 = 7.70381505559019352791e-02
+PIO2_HI, PIO2_LO, PI = 1.57079632679489655800e00, 6.12323399573676603587e-17, 3.14159265358979311600e00
+
+
+@_jit
+def arccos(x):
+    """np.arccos of a float (fdlibm's three ranges, all evaluated and selected): NaN outside [-1, 1]."""
+    ax = abs(x)
+    small = ax < 0.5
+    z = x * x if small else (1.0 - ax) * 0.5
+    p = z * (PS0 + z * (PS1 + z * (PS2 + z * (PS3 + z * (PS4 + z * PS5)))))
+    q = 1.0 + z * (QS1 + z * (QS2 + z * (QS3 + z * QS4)))
+    r = p / q
+    near0 = PIO2_HI - (x - (PIO2_LO - x * r))
+    s = _llvm_sqrt(z)
+    below = PI - 2.0 * (s + (r * s - PIO2_LO))  # x < -0.5
+    df = _from_bits(_bits(s) & -4294967296)  # s with the low 32 bits cleared
+    c = (z - df * df) / (s + df)
+    above = 2.0 * (df + (r * s + c))  # x > 0.5
+    y = near0 if small else (below if x < 0.0 else above)
+    y = 0.0 if x == 1.0 else (PI if x == -1.0 else y)
+    return y if ax <= 1.0 else _NAN
