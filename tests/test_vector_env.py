@@ -266,6 +266,20 @@ def test_reset_mask_and_options() -> None:
     assert np.allclose(info["z"], 0.066)
 
 
+def test_info_arrays_are_not_changed_by_later_steps() -> None:
+    env = PMAVectorEnv(2, plant="joint", scenario="thesis-6")
+    env.reset(seed=0)
+    _, _, _, _, info = env.step(np.zeros((2, 1)))
+    kept = {k: info[k].copy() for k in ("p", "z", "u", "friction", "scenario")}
+    with pytest.raises(ValueError):  # shared between steps, so read-only
+        info["scenario"][0] = "other"
+    env.reset(options={"reset_mask": np.array([True, False]), "scenario": ["thesis-8", "thesis-6"]})
+    _, _, _, _, later = env.step(np.full((2, 1), 3.0))
+    assert later["scenario"].tolist() == ["thesis-8", "thesis-6"]
+    for key, val in kept.items():
+        assert np.array_equal(info[key], val), key
+
+
 @pytest.mark.parametrize(
     "kwargs",
     [{"num_envs": 0}, {"num_envs": 2.5}, {"plant": "knee"}, {"autoreset_mode": "sometimes"},

@@ -155,6 +155,7 @@ class PMAVectorEnv(VectorEnv):
         self._is_karnopp = np.ones(n, dtype=bool)
         self._friction_names = np.full(n, None, dtype=object)
         self._scenario_names = np.full(n, None, dtype=object)
+        self._names_info: tuple[np.ndarray, np.ndarray] | None = None  # read-only copies for info
         self._ref = BatchedReference(n)
         self._ref_len = np.zeros((4, n))
         self._ref_len_version: tuple = (-1, -1)
@@ -208,6 +209,7 @@ class PMAVectorEnv(VectorEnv):
         self._is_karnopp[i] = pr.friction == "karnopp"
         self._friction_names[i] = pr.friction
         self._scenario_names[i] = scenario.name
+        self._names_info = None
         self._ref.set(i, scenario.reference)
         self._p[i], self._z[i], self._zdot[i] = pr.state
         self._u[i] = 0.0
@@ -380,6 +382,16 @@ class PMAVectorEnv(VectorEnv):
         info = self._build_info(ix, t, ref_out, ref_len, stuck, np.where(stuck, 0.0, zddot), y, error, code)
         return obs, info, code, error
 
+    def _names_dict(self, ix: Any) -> dict[str, np.ndarray]:
+        """``info["friction"]`` and ``info["scenario"]``: copies, read-only and kept until a reset
+        changes them (copying object arrays costs more than the rest of ``info``)."""
+        if not isinstance(ix, slice):
+            return {"friction": self._friction_names[ix], "scenario": self._scenario_names[ix]}
+        if self._names_info is None:
+            names = (self._friction_names, self._scenario_names)
+            self._names_info = tuple(_readonly(a.copy()) for a in names)
+        return {"friction": self._names_info[0], "scenario": self._names_info[1]}
+
     def _build_info(self, ix, t, ref_out, ref_len, stuck, zddot, y, error, code) -> dict[str, Any]:
         p, z, zdot, u = self._p[ix], self._z[ix], self._zdot[ix], self._u[ix]
         m = p.shape[0]
@@ -389,8 +401,7 @@ class PMAVectorEnv(VectorEnv):
             "zddot": zddot, "y": y, "error": error,
             "ref": ref_len, "ref_output": ref_out,
             "params": self._params_dict(ix),
-            "stick": stuck, "u": u.copy(), "friction": self._friction_names[ix].copy(),
-            "scenario": self._scenario_names[ix].copy(),
+            "stick": stuck, "u": u.copy(), **self._names_dict(ix),
         }
         if self._joint:
             info["alpha"] = y
@@ -405,22 +416,23 @@ class PMAVectorEnv(VectorEnv):
         return info
 
     def _finish_step(self, resetting: np.ndarray, before: tuple, u_prev: np.ndarray):
-        """The numba path of ``step`` after the physics: one kernel for stick, termination,
-        observation and reward of all envs (``vector_kernels``), then the rare diverged envs."""
+        """The numba path of ``step`` after the physics: kernels for stick, termination, reward and
+        observation of all envs (``vector_kernels``), then the rare diverged envs."""
         n = self.num_envs
         t = self._k * self.dt
         ref_out, ref_len = self._references(t)
-        obs = np.empty((n, 9), dtype=np.float32)
-        reward, error, zddot, y = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
+        reward, error, zddot, y, ydot = (np.empty(n) for _ in range(5))
         code = np.empty(n, dtype=np.int64)
         stuck, terminated, truncated, bad = (np.empty(n, dtype=bool) for _ in range(4))
         pr = self._proto
-        self._finish(self._p, self._z, self._zdot, self._table, self._is_karnopp, resetting, ref_out,
-                     self._u, u_prev, self._k, self._n_steps, self._scale, self.u_max, pr.weights,
-                     pr.termination_penalty, obs, reward, error, code, stuck, zddot, y, terminated,
-                     truncated, bad)
+        self._finish.outcome(self._p, self._z, self._zdot, self._table, self._is_karnopp, resetting, ref_out,
+                             self._u, u_prev, self._k, self._n_steps, self._scale, self.u_max, pr.weights,
+                             pr.termination_penalty, reward, error, code, stuck, zddot, y, ydot, terminated,
+                             truncated, bad)
+        obs_t = np.empty((9, n), dtype=np.float32)
+        self._finish.observe(self._p, y, ydot, ref_out, self._u, self._scale, self.u_max, obs_t)
+        obs = obs_t.T.copy()  # C order, as the single envs' observations stacked
         if bad.any():
-            ydot = np.zeros(n)
             self._patch_diverged(code, stuck, zddot, y, ydot, before)
             for i in np.flatnonzero(bad):
                 acc = zddot[i] if math.isfinite(zddot[i]) else 0.0
@@ -433,7 +445,6 @@ class PMAVectorEnv(VectorEnv):
                 reward[i] = step_reward(error[i], self._u[i], u_prev[i], True,
                                         int(self._n_steps[i] - self._k[i] + 1), self._scale, self.u_max,
                                         pr.weights, pr.termination_penalty)
-        zddot[stuck] = 0.0
         info = self._build_info(slice(None), t, ref_out.T, ref_len.T, stuck, zddot, y, error, code)
         return obs, info, code, reward, terminated, truncated
 

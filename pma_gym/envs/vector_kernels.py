@@ -1,5 +1,5 @@
-"""numba kernel that finishes a batched step: stick/termination (``fast`` ``post``), observation
-and reward, for N envs in one call.
+"""numba kernels that finish a batched step: stick/termination (``fast`` ``post``), reward and
+outputs of N envs in one call (``outcome``), their observations in another (``observe``).
 
 The observation and reward are the single env's own functions ``base.observation_entries`` and
 ``base.step_reward``, compiled (plain float code); the physics part is ``fast.kernels``' ``post``.
@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import hashlib
 import math
+import types
 from typing import Any
 
 import numpy as np
@@ -24,10 +25,13 @@ _SINGLE: dict[tuple, Any] = {}
 post = observation_entries = step_reward = step = None  # bound per plant by ``finish_kernel``
 
 
-def _t_finish(p, z, zdot, c, is_karnopp, at_reset, ref, u, u_prev, k, n_steps, scale, u_max, weights,
-              penalty, obs, reward, error, code, stuck, zddot, y, terminated, truncated, bad):
-    """Every output is written for every env, without early exits, so the loop vectorises; the
-    caller overwrites all outputs of the envs flagged ``bad`` (``PMAVectorEnv._finish_step``)."""
+def _t_outcome(p, z, zdot, c, is_karnopp, at_reset, ref, u, u_prev, k, n_steps, scale, u_max, weights,
+               penalty, reward, error, code, stuck, zddot, y, ydot, terminated, truncated, bad):
+    """Stick, termination, reward and the outputs of N envs after the physics (zdot in place).
+
+    Every output is written for every env, without early exits, so the loop vectorises; the
+    caller overwrites all outputs of the envs flagged ``bad`` (``PMAVectorEnv._finish_step``).
+    """
     for i in range(p.shape[0]):
         cd, s, v, acc, yy, yd = post(p[i], z[i], zdot[i], c, i, is_karnopp[i], at_reset[i])
         zdot[i] = v
@@ -36,10 +40,6 @@ def _t_finish(p, z, zdot, c, is_karnopp, at_reset, ref, u, u_prev, k, n_steps, s
         acc = acc if (cd == 0 or math.isfinite(acc)) else 0.0  # past the range (Fext undefined): no NaN
         e = yy - ref[0, i]
         ef = e if math.isfinite(e) else 0.0
-        o = observation_entries(p[i], yy, yd, e, ref[0, i], ref[1, i], ref[2, i], ref[3, i], u[i], scale,
-                                u_max)
-        for j in range(9):
-            obs[i, j] = o[j]
         term = cd != 0
         r = step_reward(ef, u[i], u_prev[i], term, n_steps[i] - k[i] + 1, scale, u_max, weights, penalty)
         reset = at_reset[i]
@@ -49,7 +49,18 @@ def _t_finish(p, z, zdot, c, is_karnopp, at_reset, ref, u, u_prev, k, n_steps, s
         stuck[i] = s
         zddot[i] = acc
         y[i] = yy
+        ydot[i] = yd
         error[i] = ef
+
+
+def _t_observe(p, y, ydot, ref, u, scale, u_max, obs_t):
+    """The observations of N envs as the rows of ``obs_t`` (9, N): one contiguous row per entry,
+    which vectorises (the (N, 9) layout's stride-9 stores do not)."""
+    for i in range(p.shape[0]):
+        o = observation_entries(p[i], y[i], ydot[i], y[i] - ref[0, i], ref[0, i], ref[1, i], ref[2, i],
+                                ref[3, i], u[i], scale, u_max)
+        obs_t[0, i], obs_t[1, i], obs_t[2, i], obs_t[3, i], obs_t[4, i] = o[0], o[1], o[2], o[3], o[4]
+        obs_t[5, i], obs_t[6, i], obs_t[7, i], obs_t[8, i] = o[5], o[6], o[7], o[8]
 
 
 def _t_single(p, z, zdot, u, u_prev, c, dt, substeps, is_karnopp, k, n_steps, r0, r1, r2, r3, scale, u_max,
@@ -94,7 +105,8 @@ _GLOBALS: dict[tuple, dict] = {}
 
 
 def finish_kernel(load: str, valve: str, integrator: str) -> Any:
-    """The compiled ``_t_finish`` for one plant (needs numba)."""
+    """The compiled ``outcome`` (``_t_outcome``) and ``observe`` (``_t_observe``) of one plant
+    (needs numba; arrays passed to them must not overlap)."""
     key = (load, valve, integrator)
     if key not in _FINISH:
         k = fast.kernels(load, valve, integrator)
@@ -109,7 +121,9 @@ def finish_kernel(load: str, valve: str, integrator: str) -> Any:
             step_reward=fast._clone(_base.step_reward, dict(_base.__dict__), tag, inline=True),
         )
         _GLOBALS[key] = glb
-        _FINISH[key] = fast._clone(_t_finish, glb, f"{load}_{valve}_{integrator}_{tag}")
+        name = f"{load}_{valve}_{integrator}_{tag}"
+        _FINISH[key] = types.SimpleNamespace(outcome=fast._clone(_t_outcome, glb, name, noalias=True),
+                                             observe=fast._clone(_t_observe, glb, name, noalias=True))
     return _FINISH[key]
 
 

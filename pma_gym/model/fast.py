@@ -131,16 +131,28 @@ if HAVE_NUMBA:
 
     _HASH = _source_hash()
 
-    def _clone(fn: Callable, glb: dict, tag: str, parallel: bool = False, inline: bool = False) -> Any:
+    class _NoAliasCompiler(numba.core.compiler.Compiler):
+        """numba's pipeline with the pointer arguments marked ``noalias`` (as numba does for its
+        parallel gufuncs): without it LLVM needs a runtime overlap check per pair of arrays, gives
+        up past its limit and leaves a loop that writes many arrays scalar."""
+
+        def __init__(self, typingctx, targetctx, library, args, return_type, flags, locals):
+            flags.noalias = True
+            super().__init__(typingctx, targetctx, library, args, return_type, flags, locals)
+
+    def _clone(fn: Callable, glb: dict, tag: str, parallel: bool = False, inline: bool = False,
+               noalias: bool = False) -> Any:
         """``fn``'s code bound to the globals ``glb``, numba-compiled (cached on disk by name).
 
         ``inline``: LLVM's ``alwaysinline`` (numba's ``forceinline``): LLVM's own cost model leaves
         the larger model functions as calls, and only a fully inlined loop over plants vectorises.
+        ``noalias``: the array arguments are promised not to overlap (callers pass distinct arrays).
         """
         clone = types.FunctionType(fn.__code__, glb, fn.__name__, fn.__defaults__, fn.__closure__)
         clone.__qualname__ = f"{fn.__qualname__}_{tag}{_HASH}"
         return numba.njit(cache=True, nogil=True, error_model="numpy", parallel=parallel,
-                          forceinline=inline)(clone)
+                          forceinline=inline, pipeline_class=_NoAliasCompiler if noalias else None)(clone)
+
     _COMPILED: dict[Callable, Any] = {}
 
     def jit_model(fn: Callable) -> Any:
