@@ -6,15 +6,19 @@ numba: each function's code object is re-bound to a globals dict in which
 
 * the other model functions it calls are replaced by their compiled versions,
 * ``np`` is a module that is numpy except for the few array idioms that have a scalar meaning
-  (``np.where(c, a, b)`` -> ``a if c else b``, ``np.clip``, ``np.ones_like``),
+  (``np.where(c, a, b)`` -> ``a if c else b``, ``np.clip``, ``np.ones_like``, ``np.asarray``)
+  and for ``np.power``, ``np.sqrt``, ``np.arccos``, which are ``fast_math``'s vectorisable ones,
 
 and ``PMAParams`` is replaced by a namedtuple ``ParTuple`` with the same attribute names (the
 fields of Table 4.1, the derived a1..a10 and ``z_upper``), built inside the kernel from one row
 of a float64 array (``pack_params``). The integrator step mirrors ``Plant.step`` with
 ``rk4_step``/``euler_step`` operation for operation.
 
+The batch kernels loop over plants with every model function inlined and no branch LLVM cannot
+turn into a select, so that loop runs as SIMD code (4 plants per instruction with AVX2).
+
 Without numba (``HAVE_NUMBA`` false) nothing here is used and the envs call ``Plant.step`` on
-numpy arrays; the numbers agree to rounding (libm vs numpy's SIMD transcendental functions).
+numpy arrays; the numbers agree to rounding (``fast_math`` vs numpy's transcendental functions).
 """
 
 from __future__ import annotations
