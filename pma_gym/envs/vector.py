@@ -39,6 +39,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from pma_gym.envs.base import OBS_BOUND, P_CENTRE, P_SPAN, PMAEnv, observation_entries, step_reward
+from pma_gym.envs.batch_info import merge_info, scatter_info, take_info
 from pma_gym.envs.joint import PMAJointEnv
 from pma_gym.envs.length import PMALengthEnv
 from pma_gym.envs.vector_kernels import finish_kernel
@@ -499,32 +500,12 @@ class PMAVectorEnv(VectorEnv):
         sel = slice(None) if len(ix) == n else ix
         obs, info, _, _ = self._observe(sel, at_reset)
         if len(ix) != n:
-            info = self._scatter_info(info, ix)
+            info = scatter_info(info, ix, self.num_envs)
             full = self._last_obs.copy()  # the others keep their last observation, as SyncVectorEnv
             full[ix] = obs
             obs = full
         self._last_obs = obs
         return obs, info
-
-    def _scatter_info(self, info: dict, ix: np.ndarray) -> dict:
-        """A subset info (rows ``ix``, masks included) spread to N rows, gymnasium style."""
-        n = self.num_envs
-        out: dict[str, Any] = {}
-        for key, val in info.items():
-            if key.startswith("_") and key[1:] in info:
-                continue
-            if isinstance(val, dict):
-                out[key] = self._scatter_info(val, ix)
-            else:
-                val = np.asarray(val)
-                full = np.full(n, None, dtype=object) if val.dtype == object else \
-                    np.zeros((n, *val.shape[1:]), dtype=val.dtype)
-                full[ix] = val
-                out[key] = full
-            mask = np.zeros(n, dtype=bool)
-            mask[ix] = np.asarray(info.get("_" + key, True), dtype=bool)
-            out["_" + key] = mask
-        return out
 
     def step(self, actions: Any):
         if not self._started:
@@ -584,52 +565,17 @@ class PMAVectorEnv(VectorEnv):
             final_obs = np.full(n, None, dtype=object)
             for i in dix:
                 final_obs[i] = obs[i].copy()
-            final_info = self._scatter_info(self._take_info(info, dix), dix)
+            final_info = scatter_info(take_info(info, dix), dix, n)
             for i in dix:
                 self._reset_env(int(i), None, {})
             robs, rinfo, _, _ = self._observe(dix, np.ones(len(dix), dtype=bool))
             obs[dix] = robs
-            info = self._merge_info(info, rinfo, dix)
+            info = merge_info(info, rinfo, dix, n)
             info["final_obs"], info["_final_obs"] = final_obs, done
             info["final_info"], info["_final_info"] = final_info, done
         self._autoreset = done
         self._last_obs = obs
         return obs, reward, terminated, truncated, info
-
-    @staticmethod
-    def _take_info(info: dict, ix: np.ndarray) -> dict:
-        """Rows ``ix`` of every array of a batched info (masks included)."""
-        return {key: PMAVectorEnv._take_info(val, ix) if isinstance(val, dict) else np.asarray(val)[ix]
-                for key, val in info.items()}
-
-    def _merge_info(self, info: dict, sub: dict, ix: np.ndarray) -> dict:
-        """Rows ``ix`` of ``info`` replaced by the subset info ``sub`` (the reset envs)."""
-        out = dict(info)
-        for key, val in sub.items():
-            if key.startswith("_"):
-                continue
-            if isinstance(val, dict):
-                merged = {k: v.copy() for k, v in info[key].items()}
-                for k, v in val.items():
-                    merged[k][ix] = v
-                out[key] = merged
-                continue
-            if key in info:
-                full = info[key].copy()
-                mask = np.array(info["_" + key], dtype=bool)
-            else:
-                full = np.zeros((self.num_envs, *val.shape[1:]), dtype=val.dtype) if val.dtype != object \
-                    else np.full(self.num_envs, None, dtype=object)
-                mask = np.zeros(self.num_envs, dtype=bool)
-            full[ix] = val
-            mask[ix] = np.asarray(sub["_" + key], dtype=bool)
-            out[key], out["_" + key] = full, mask
-        if "termination_reason" in info and "termination_reason" not in sub:
-            tr = info["termination_reason"].copy()
-            m = np.array(info["_termination_reason"], dtype=bool)
-            tr[ix], m[ix] = None, False
-            out["termination_reason"], out["_termination_reason"] = tr, m
-        return out
 
     # ------------------------------------------------------------------ access
     @property
