@@ -460,6 +460,10 @@ def _run(args: argparse.Namespace) -> int:
     names = scenario_names(scenarios)
     keep = [s for s in args.plot_scenario if s in names] or names[:1]
     policies = list(args.baselines) + list(args.agent)
+    if args.agent:  # fail before the first run, not at the first agent's
+        from train.cli import require_train_extra
+
+        require_train_extra()
     t0 = time.perf_counter()
     rows, kept = run_benchmark(policies, names, seeds, args.which, keep, progress=not args.no_progress,
                                jobs=args.jobs)

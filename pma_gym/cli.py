@@ -34,7 +34,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         return int(args.func(args) or 0)
-    except (ValueError, FileNotFoundError, KeyboardInterrupt) as exc:  # one readable line, no traceback
+    except (ValueError, FileNotFoundError, ModuleNotFoundError, KeyboardInterrupt) as exc:  # one line
         print(f"pma-gym {args.command}: error: {exc}", file=sys.stderr)
         return 2
 

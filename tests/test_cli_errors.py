@@ -4,6 +4,7 @@ gets far enough to simulate or train."""
 
 from __future__ import annotations
 
+import importlib.util
 import os
 import subprocess
 import sys
@@ -44,6 +45,8 @@ def pma_gym(*args: str) -> subprocess.CompletedProcess:
     ids=lambda v: " ".join(v) if isinstance(v, list) and all(isinstance(a, str) for a in v) else None,
 )
 def test_bad_arguments_give_one_readable_line(args, fragments, tmp_path):
+    if args[0] == "train" and args[2] != "dqn" and importlib.util.find_spec("stable_baselines3") is None:
+        pytest.skip("without the train extra, train says that first (test_train_without_the_extra)")
     args = [str(tmp_path / "out") if a == "unused" else a for a in args]
     res = pma_gym(*args)
     assert res.returncode != 0
@@ -64,3 +67,19 @@ def test_incomplete_agent_folder_fails_at_once(config, fragment, tmp_path):
     res = pma_gym("benchmark", "--agent", str(tmp_path), "--quick")
     assert res.returncode != 0 and "Traceback" not in res.stderr
     assert fragment in res.stderr.strip().splitlines()[-1]
+
+
+@pytest.mark.parametrize("command", [["train", "--algo", "ppo"],
+                                     ["benchmark", "--agent", "results/joint-ppo"]])
+def test_agents_without_the_train_extra_say_what_to_install(command, tmp_path):
+    """``pma-gym train`` / ``benchmark --agent`` where SB3 cannot be imported (hidden through
+    ``sys.modules``): one line, before any run."""
+    argv = [*command, "--out", str(tmp_path / "out")]
+    code = ("import sys; sys.modules['stable_baselines3'] = None; from pma_gym.cli import main; "
+            f"sys.exit(main({argv!r}))")
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, timeout=300)
+    assert res.returncode == 2 and "Traceback" not in res.stderr
+    last = res.stderr.strip().splitlines()[-1]
+    assert last.startswith(f"pma-gym {command[0]}: error:")
+    assert "stable_baselines3" in last and "[train]" in last
+    assert not (tmp_path / "out").exists()

@@ -34,7 +34,20 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.set_defaults(func=_run)
 
 
+def require_train_extra() -> None:
+    """A readable error where the ``train`` extra (SB3, torch) is not installed."""
+    import importlib.util
+
+    missing = [m for m in ("stable_baselines3", "torch") if importlib.util.find_spec(m) is None]
+    if missing:
+        raise ModuleNotFoundError(
+            f"{missing} not installed; training needs the train extra: pip install torch==2.13.0 && "
+            "pip install 'pma-gym[train]' (torch first: a plain torch pulls a CUDA build)"
+        )
+
+
 def _run(args: argparse.Namespace) -> int:
+    require_train_extra()
     from train.config import parse_overrides
     from train.train import run_training
 
