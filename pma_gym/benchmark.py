@@ -463,6 +463,8 @@ def _run(args: argparse.Namespace) -> int:
     if args.agent:  # fail before the first run, not at the first agent's
         from train.cli import require_train_extra
 
+        for p in args.agent:
+            PolicySpec(p, args.which)  # a missing or incomplete folder first
         require_train_extra()
     t0 = time.perf_counter()
     rows, kept = run_benchmark(policies, names, seeds, args.which, keep, progress=not args.no_progress,
