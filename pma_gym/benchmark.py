@@ -90,8 +90,10 @@ class PolicySpec:
             self.label, self.plant, self.control_period = spec, None, SIM_DT
         else:
             from train.agent import load_config
+            from train.cli import require_train_extra
 
             cfg = load_config(spec)  # raises FileNotFoundError naming the folder
+            require_train_extra()  # before the first run (the specs are built before any)
             self.label = Path(spec).name
             self.plant = cfg.get("plant")
             self.control_period = float(cfg["hyperparams"].get("control_period", 0.01))
@@ -460,12 +462,6 @@ def _run(args: argparse.Namespace) -> int:
     names = scenario_names(scenarios)
     keep = [s for s in args.plot_scenario if s in names] or names[:1]
     policies = list(args.baselines) + list(args.agent)
-    if args.agent:  # fail before the first run, not at the first agent's
-        from train.cli import require_train_extra
-
-        for p in args.agent:
-            PolicySpec(p, args.which)  # a missing or incomplete folder first
-        require_train_extra()
     t0 = time.perf_counter()
     rows, kept = run_benchmark(policies, names, seeds, args.which, keep, progress=not args.no_progress,
                                jobs=args.jobs)
