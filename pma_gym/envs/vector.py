@@ -136,7 +136,6 @@ class PMAVectorEnv(VectorEnv):
         self._plant = Plant(load=load, valve=pr.valve, friction=self._stick_test, integrator=pr.integrator)
         self._kern = fast.kernels(load, pr.valve, pr.integrator) if use_numba else None
         self._finish = finish_kernel(load, pr.valve, pr.integrator) if use_numba else None
-        self._numpy_physics = not use_numba
         self.threads = int(threads)
         if self.threads > 1:
             import numba
@@ -244,7 +243,7 @@ class PMAVectorEnv(VectorEnv):
         return dict(self._params_info)
 
     def _physics(self, u: np.ndarray) -> None:
-        if not self._numpy_physics:
+        if self._kern is not None:
             step = self._kern.step_batch_parallel if self.threads > 1 else self._kern.step_batch
             step(self._p, self._z, self._zdot, u, self._table, self.dt, self.substeps, self._is_karnopp)
         else:
@@ -535,7 +534,7 @@ class PMAVectorEnv(VectorEnv):
         u_prev = self._u.copy()
         self._u = u
         # the state before the step (for diverged envs); numpy's step returns new arrays
-        before = (self._p, self._z, self._zdot) if self._numpy_physics else \
+        before = (self._p, self._z, self._zdot) if self._kern is None else \
             (self._p.copy(), self._z.copy(), self._zdot.copy())
         self._physics(u)
         if any_reset:
