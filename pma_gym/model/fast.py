@@ -197,14 +197,9 @@ if HAVE_NUMBA:
     # ---- kernel templates: plain functions whose globals (load_force, mass_flow, JOINT, RK4, ...)
     # ---- are bound per plant by ``kernels``; numba treats the bools as compile-time constants
     load_force = mass_flow = karnopp = net_force = state_derivative = None
-    joint_angle = joint_angle_rate = stuck_at = derivative = substep = step = post = None
+    joint_angle = joint_angle_rate = derivative = substep = step = post = None
     JOINT = RK4 = False
     prange = range
-
-    def _t_stuck_at(p, z, zdot, par, is_karnopp):  # Plant.stuck
-        if is_karnopp:
-            return karnopp(zdot, net_force(p, z, load_force(z, par), par), par)
-        return False
 
     def _t_derivative(p, z, zdot, u, par, stuck):  # Plant.derivative
         mdot = mass_flow(u, p, par)
@@ -213,7 +208,7 @@ if HAVE_NUMBA:
     def _t_substep(p, z, zdot, u, par, h, is_karnopp):
         """One substep of Plant.step with rk4_step / euler_step, operation for operation."""
         f_load = load_force(z, par)  # the stick test's load force is the first stage's too
-        s = karnopp(zdot, net_force(p, z, f_load, par), par) if is_karnopp else False  # stuck_at
+        s = karnopp(zdot, net_force(p, z, f_load, par), par) if is_karnopp else False  # Plant.stuck
         zdot = 0.0 if s else zdot
         k1 = state_derivative(p, z, zdot, mass_flow(u, p, par), f_load, s, par)  # derivative
         if RK4:
@@ -293,11 +288,10 @@ if HAVE_NUMBA:
                 p[i], z[i], zdot[i], c, i, is_karnopp[i], at_reset[i])
 
     _TEMPLATES = {
-        "stuck_at": _t_stuck_at, "derivative": _t_derivative, "substep": _t_substep, "step": _t_step,
-        "post": _t_post,
+        "derivative": _t_derivative, "substep": _t_substep, "step": _t_step, "post": _t_post,
         "step_batch": _t_step_batch, "post_batch": _t_post_batch,
     }
-    _INLINED = ("stuck_at", "derivative", "substep", "step", "post")  # called from loops over plants
+    _INLINED = ("derivative", "substep", "step", "post")  # called from loops over plants
     _KERNELS: dict[tuple, Any] = {}
 
     def kernels(load: str, valve: str, integrator: str) -> types.SimpleNamespace:
