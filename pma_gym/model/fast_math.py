@@ -72,25 +72,6 @@ def sqrt(x):
 
 
 @_jit
-def log_positive(x):
-    """Natural log of a finite x > 0, subnormals included (fdlibm's reduction and polynomial)."""
-    sub = x < _MIN_NORMAL
-    x = x * _TWO54 if sub else x  # subnormal: scale into the normal range, take 54 off the exponent
-    bits = _bits(x)
-    m = _from_bits((bits & 0x000FFFFFFFFFFFFF) | 0x3FF0000000000000)  # mantissa in [1, 2)
-    big = m > SQRT2
-    m = m * 0.5 if big else m  # [sqrt(2)/2, sqrt(2)): |f| <= 0.42
-    k = float((bits >> 52) - 1023 + (1 if big else 0)) - (54.0 if sub else 0.0)
-    f = m - 1.0
-    s = f / (2.0 + f)
-    z = s * s
-    w = z * z
-    r = z * (LG1 + w * (LG3 + w * (LG5 + w * LG7))) + w * (LG2 + w * (LG4 + w * LG6))
-    hfsq = 0.5 * f * f
-    return k * LN2_HI - ((hfsq - (s * (hfsq + r) + k * LN2_LO)) - f)
-
-
-@_jit
 def exp_in_range(x):
     """exp(x) for -746 < x < 710 (fdlibm's reduction x = k*ln2 + r and rational form)."""
     kf = np.floor(x * INV_LN2 + 0.5)
@@ -138,6 +119,12 @@ def log_two_part(x):
     lo = lo + tail
     hi2 = hi + lo
     return hi2, lo - (hi2 - hi)
+
+
+@_jit
+def log_positive(x):
+    """Natural log of a finite x > 0, subnormals included: the rounded sum of ``log_two_part``."""
+    return log_two_part(x)[0]
 
 
 @_jit
