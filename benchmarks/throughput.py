@@ -149,7 +149,7 @@ def main(argv: list[str] | None = None) -> None:
         best = _best_rate(vector_loop(PMAVectorEnv(n, plant=args.plant, backend="numpy")), sec, rep)
         print(f"| batched env-steps/s, N={n} (numpy) vs SyncVectorEnv | {best:,.0f} | "
               f"{base:,.0f} | {best / base:.1f}x |")
-    if fast.HAVE_NUMBA:  # both cores of the machine on the integrator step
+        # both cores of the machine on the integrator step
         best = _best_rate(vector_loop(PMAVectorEnv(n, plant=args.plant, threads=2)), sec, rep)
         print(f"| batched env-steps/s, N={n} (numba, threads=2) vs SyncVectorEnv | {best:,.0f} | "
               f"{base:,.0f} | {best / base:.1f}x |")  # base: SyncVectorEnv at the same N, above
