@@ -14,6 +14,7 @@ import numpy as np
 from baselines import FlatnessController
 from pma_gym.scenarios import eval_scenarios, make_sampler
 from train.config import load_hyperparams, split
+from train.residual import ResidualRule
 from train.wrappers import ResidualWrapper, make_env
 
 
@@ -27,7 +28,7 @@ def main() -> None:
             env = make_env("pma_gym/PMAJoint-v0", sc, 0.01, pipe["residual"], pipe["env_kwargs"])
             if knowledge == "oracle":
                 env = ResidualWrapper(env.env, FlatnessController("joint", knowledge="oracle"), hold=10,
-                                      scale=1.0)
+                                      rule=ResidualRule(scale=1.0))
             env.reset(seed=0)
             total, done = 0.0, False
             while not done:

@@ -155,9 +155,30 @@ def test_batched_vector_env_trains_an_agent_the_benchmark_loads(tmp_path):
                        overrides={**TINY["ppo"], **COMMON, "n_envs": 4}, progress_bar=False)
     rows, _ = run_benchmark([str(out)], ["thesis-6"], [0], progress=False)
     assert rows[0]["policy"] == "b" and math.isfinite(rows[0]["rms_error"])
-    with pytest.raises(ValueError, match="residual"):
-        run_training("ppo", "pma_gym/PMAJoint-v0", tmp_path / "c", timesteps=256, residual=True,
-                     vec_env="batched", overrides={**TINY["ppo"], **COMMON}, progress_bar=False)
+
+
+def test_residual_agent_with_a_rate_rule_trains_on_the_batched_env_and_acts_so_in_benchmark(tmp_path):
+    from train.agent import AgentPolicy
+    from train.train import run_training
+
+    rate = {"scale": 1.0, "rate": 20.0, "deadband": 0.1, "nominal": {"ms": 0.75}}
+    out = run_training("ppo", "pma_gym/PMAJoint-v0", tmp_path / "r", timesteps=512, seed=2, residual=True,
+                       overrides={**TINY["ppo"], **COMMON, "n_envs": 4, "residual": rate}, progress_bar=False)
+    import yaml
+
+    assert yaml.safe_load((out / "config.yml").read_text())["vec_env_class"] == "ResidualVecEnv"
+    pol = AgentPolicy(out, which="final")
+    env = make_env("pma_gym/PMAJoint-v0", "thesis-7", 0.01, pol.residual)
+    obs, _ = env.reset(seed=0)
+    ys = []
+    for _ in range(100):
+        a, _ = pol.model.predict(pol._normalize(obs), deterministic=True)
+        obs, _, te, tr, info = env.step(a)
+        ys.append(info["y"])
+        if te or tr:
+            break
+    traj = rollout(gym.make("pma_gym/PMAJoint-v0", scenario="thesis-7", dt=1e-3), pol, seed=0)
+    np.testing.assert_allclose(np.array(ys), traj.y[10::10][: len(ys)], rtol=0, atol=1e-12)
 
 
 def test_failed_training_leaves_no_output_folder(tmp_path):

@@ -28,7 +28,7 @@ import yaml
 from pma_gym.validation import steps_per_period
 from train.algos import RECURRENT, algo_class
 from train.norm import NormStats, load_pickle_stats, load_stats
-from train.wrappers import nominal_controller
+from train.residual import ResidualRule, nominal_controller, nominal_voltage
 
 WHICH = ("best", "final")
 #: module of the policy class each algorithm saves (``policy_class`` in the zip's JSON)
@@ -204,8 +204,8 @@ class AgentPolicy:
         self._ctrl = None
         if self.residual:
             self._ctrl = nominal_controller(self.config.get("plant", "joint"), self.residual.get("nominal"))
-            self.scale = float(self.residual.get("scale", 2.0))
-        self._hold, self._k, self._a = 1, 0, 0.0
+            self.rule = ResidualRule.from_config(self.residual)
+        self._hold, self._k, self._a, self._c = 1, 0, 0.0, 0.0
         self.frame_stack = int(hp.get("frame_stack") or 1)  # as VecFrameStack: zeros, newest last
         self.recurrent = self.algo in RECURRENT
         self._stack: np.ndarray | None = None
@@ -225,11 +225,11 @@ class AgentPolicy:
         return self._stack.copy()
 
     def reset(self, env: Any = None) -> None:
-        self._k, self._a = 0, 0.0
+        self._k, self._a, self._c = 0, 0.0, 0.0
         self._stack, self._state, self._start = None, None, True
         env = getattr(env, "unwrapped", env)
         self.u_max = float(getattr(env, "u_max", 5.0))
-        dt = float(getattr(env, "dt", 1e-3))
+        dt = self._dt = float(getattr(env, "dt", 1e-3))
         self._hold = steps_per_period(f"agent {self.folder}: control_period", self.control_period, dt)
         if self._ctrl is not None:
             self._ctrl.reset(env)
@@ -238,10 +238,10 @@ class AgentPolicy:
         obs = np.asarray(obs, dtype=np.float32)
         u_nom = 0.0
         if self._ctrl is not None:  # as ResidualWrapper._augment
-            u = float(self._ctrl.act(obs, info)[0])
-            u_nom = float(np.clip(np.nan_to_num(u), -self.u_max, self.u_max))
+            u_nom = float(nominal_voltage(self._ctrl.act(obs, info)[0], self.u_max))
         if self._k % self._hold == 0:
-            x = np.append(obs, u_nom / self.u_max).astype(np.float32) if self._ctrl is not None else obs
+            x = obs if self._ctrl is None else \
+                np.append(obs, self.rule.extra_obs(u_nom, self._c, self.u_max)).astype(np.float32)
             x = self._memory(self._normalize(x))
             if self.recurrent:  # the LSTM state carries over between agent steps
                 action, self._state = self.model.predict(x, state=self._state, deterministic=True,
@@ -250,9 +250,11 @@ class AgentPolicy:
             else:
                 action, _ = self.model.predict(x, deterministic=True)
             self._a = float(np.clip(np.asarray(action).reshape(-1)[0], -1.0, 1.0))
+            if self._ctrl is not None:
+                self._c = float(self.rule.next_correction(self._c, self._a, self._hold * self._dt))
         self._k += 1
         if self._ctrl is not None:
-            u = u_nom + self.scale * self._a
+            u = u_nom + self._c
         else:
             u = self._a * self.u_max  # RescaleAction([-1, 1] -> [-u_max, u_max]) is linear
         return np.array([np.clip(u, -self.u_max, self.u_max)], dtype=np.float32)

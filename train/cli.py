@@ -30,8 +30,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--tensorboard", action="store_true", help="write TensorBoard logs to OUT/tb")
     p.add_argument("--threads", type=int, default=1, help="torch.set_num_threads (1 measured best)")
     p.add_argument("--vec-env", default="auto", choices=("auto", "dummy", "batched"),
-                   help="the batched vector env (plain agents; 'auto' picks it where it can) or "
-                        "SB3's DummyVecEnv over single envs (the fallback, and the residual agents')")
+                   help="the batched vector env ('auto' picks it; residual agents too) or SB3's "
+                        "DummyVecEnv over single envs")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--verbose", type=int, default=0)
     p.add_argument("--max-minutes", type=float, default=None,

@@ -54,18 +54,21 @@ def env_factory(env_id: str, pipe: dict, scenario: Any):
 
 
 def build_vec_env(env_id: str, pipe: dict, n_envs: int, seed: int, scenario: Any, vec_env: str = "auto"):
-    """SB3 VecEnv of ``n_envs`` agent envs: "dummy" (DummyVecEnv over single envs with Monitor),
-    "batched" (the batched vector env's ``make_sb3_vec_env``, plain agents only) or "auto" (batched
-    for plain agents, dummy for residual ones)."""
+    """SB3 VecEnv of ``n_envs`` agent envs: "batched" (one batched vector env: ``make_sb3_vec_env``,
+    or ``train.residual.make_residual_vec_env`` for residual agents), "dummy" (DummyVecEnv over
+    single envs with Monitor) or "auto" (batched)."""
     from stable_baselines3.common.env_util import make_vec_env
 
     from pma_gym.envs.sb3 import make_sb3_vec_env
+    from train.residual import make_residual_vec_env
 
     if vec_env == "auto":
-        vec_env = "dummy" if pipe.get("residual") else "batched"
+        vec_env = "batched"
     if vec_env == "batched":
         if pipe.get("residual"):
-            raise ValueError("vec_env = 'batched' has no residual agent; use 'dummy' with --residual")
+            return make_residual_vec_env(env_id, n_envs, pipe["residual"], seed=seed, scenario=scenario,
+                                         control_period=pipe.get("control_period", 0.01),
+                                         env_kwargs=pipe.get("env_kwargs"))
         return make_sb3_vec_env(env_id=env_id, n_envs=n_envs, seed=seed, scenario=scenario,
                                 control_period=pipe.get("control_period", 0.01),
                                 env_kwargs=pipe.get("env_kwargs"))

@@ -1,13 +1,13 @@
 """Wrappers between the PMA envs and SB3.
 
-* ``ResidualWrapper``: the agent's action, scaled to ``±scale`` volts, is added to the voltage of
-  the ``nominal`` flatness controller; the controller runs at the inner env's 1 ms step and the
-  agent's correction is held for ``hold`` inner steps, so RL learns only the correction at a
-  coarser control period. The observation gains one entry: the controller's voltage / u_max.
+* ``ResidualWrapper``: the residual agent on one env (``train.residual``: the nominal flatness
+  controller at the inner env's 1 ms step plus the agent's correction, held for ``hold`` inner
+  steps, so RL learns only the correction at a coarser control period).
 * ``make_env``: the whole single-env stack used for training, evaluation and benchmarking.
 
-The same ``ResidualWrapper.control_voltage`` rule runs in training and in ``train.agent``, so a
-trained residual agent sees at benchmark time exactly what it saw in training.
+The same ``train.residual.ResidualRule`` runs in training (here and in the batched
+``ResidualVecEnv``) and in ``train.agent``, so a trained residual agent sees at benchmark time
+exactly what it saw in training.
 """
 
 from __future__ import annotations
@@ -18,61 +18,53 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from pma_gym.params import PMAParams
 from pma_gym.validation import steps_per_period
-
-
-def nominal_controller(plant: str, nominal: dict | None) -> Any:
-    """The ``nominal`` flatness controller the residual agent corrects (thesis chapter 5)."""
-    from baselines import FlatnessController
-
-    return FlatnessController(plant=plant, knowledge="nominal", params=PMAParams(**(nominal or {})))
+from train.residual import ResidualRule, nominal_controller, nominal_voltage
 
 
 class ResidualWrapper(gym.Wrapper):
-    """Action in [-1, 1]: U = clip(U_nominal_flatness + scale * a, ±u_max), a held ``hold`` env steps.
+    """The residual agent on one env (``train.residual``): U = clip(U_nominal + c, +-u_max) with the
+    correction ``c`` set by the agent's action through ``rule`` and held ``hold`` env steps.
 
     The reward is the mean of the inner env's rewards over the held steps (so its scale matches
     an env whose step is the control period); an episode ends when the inner one does.
     """
 
-    def __init__(self, env: gym.Env, controller: Any, hold: int = 10, scale: float = 2.0) -> None:
+    def __init__(
+        self, env: gym.Env, controller: Any, hold: int = 10, rule: ResidualRule | None = None
+    ) -> None:
         super().__init__(env)
         if not (isinstance(hold, int) and hold >= 1):
             raise ValueError(f"hold = {hold!r} is not allowed; it must be an integer >= 1")
-        if not (np.isfinite(scale) and scale > 0):
-            raise ValueError(f"scale = {scale!r} V is not allowed; it must be a positive number")
-        self.controller, self.hold, self.scale = controller, int(hold), float(scale)
+        self.controller, self.hold = controller, int(hold)
+        self.rule = rule or ResidualRule()
         self.u_max = float(env.unwrapped.u_max)
+        self.period = self.hold * float(env.unwrapped.dt)
         self.action_space = spaces.Box(-1.0, 1.0, (1,), dtype=np.float32)
-        inner = env.observation_space
+        inner, k = env.observation_space, self.rule.n_extra
         self.observation_space = spaces.Box(
-            np.append(inner.low, -1.0).astype(np.float32), np.append(inner.high, 1.0).astype(np.float32),
-            dtype=np.float32,
+            np.append(inner.low, -np.ones(k)).astype(np.float32),
+            np.append(inner.high, np.ones(k)).astype(np.float32), dtype=np.float32,
         )
-        self._obs: np.ndarray | None = None
-        self._info: dict = {}
-        self._u_nom = 0.0
+        self._u_nom, self._c = 0.0, 0.0
 
     def _augment(self, obs: np.ndarray, info: dict) -> np.ndarray:
-        self._obs, self._info = obs, info
-        u = float(self.controller.act(obs, info)[0])  # NaN only at a non-finite terminal state
-        self._u_nom = float(np.clip(np.nan_to_num(u), -self.u_max, self.u_max))
-        return np.append(obs, self._u_nom / self.u_max).astype(np.float32)
-
-    def control_voltage(self, a: float) -> float:
-        return float(np.clip(self._u_nom + self.scale * float(a), -self.u_max, self.u_max))
+        with np.errstate(invalid="ignore"):  # NaN only at a non-finite final state: read as 0 V
+            self._u_nom = float(nominal_voltage(self.controller.act(obs, info)[0], self.u_max))
+        return np.append(obs, self.rule.extra_obs(self._u_nom, self._c, self.u_max)).astype(np.float32)
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         obs, info = self.env.reset(seed=seed, options=options)
         self.controller.reset(self.env.unwrapped)
+        self._c = 0.0
         return self._augment(obs, info), info
 
     def step(self, action: Any):
-        a = float(np.clip(np.asarray(action, dtype=float).reshape(-1)[0], -1.0, 1.0))
+        a = float(np.asarray(action, dtype=float).reshape(-1)[0])
+        self._c = float(self.rule.next_correction(self._c, a, self.period))
         total, n = 0.0, 0
         for _ in range(self.hold):
-            u = np.array([self.control_voltage(a)], dtype=np.float32)  # as policies return it
+            u = np.array([np.clip(self._u_nom + self._c, -self.u_max, self.u_max)], dtype=np.float32)
             obs, r, terminated, truncated, info = self.env.step(u)
             out = self._augment(obs, info)  # the controller acts once per inner (1 ms) step
             total, n = total + r, n + 1
@@ -93,8 +85,8 @@ def make_env(
 
     Plain agents: the env's ``dt`` is the control period and ``substeps`` keep the integration at
     ``sim_dt``; the action is rescaled from [-1, 1] to ±u_max (gymnasium ``RescaleAction``).
-    Residual agents (``residual = {"scale": V, "nominal": {param: value}}``): a ``sim_dt`` env under
-    ``ResidualWrapper``.
+    Residual agents (``residual = {"scale": V, "nominal": {param: value}}``, optionally ``rate`` and
+    ``deadband``: ``train.residual.ResidualRule``): a ``sim_dt`` env under ``ResidualWrapper``.
     """
     import pma_gym  # noqa: F401 - registers the env ids
 
@@ -106,4 +98,4 @@ def make_env(
         return gym.wrappers.RescaleAction(env, -one, one)
     env = gym.make(env_id, scenario=scenario, dt=sim_dt, substeps=1, **kw)
     ctrl = nominal_controller(env.unwrapped.plant_kind, residual.get("nominal"))
-    return ResidualWrapper(env, ctrl, hold=hold, scale=float(residual.get("scale", 2.0)))
+    return ResidualWrapper(env, ctrl, hold=hold, rule=ResidualRule.from_config(residual))

@@ -75,10 +75,15 @@ class PMASB3VecEnv(VecEnv):
     def step_async(self, actions: np.ndarray) -> None:
         self._actions = actions
 
+    def _plant_step(self, a: np.ndarray) -> tuple:
+        """One agent step of the batch for actions ``a`` (N, 1): the batched env's
+        (obs, reward, terminated, truncated, info), ``final_obs`` / ``final_info`` in info at ends."""
+        volts = self._to_volts(a) if self._to_volts is not None else a
+        return self.venv.step(volts)
+
     def step_wait(self):
         a = np.asarray(self._actions, dtype=np.float32).reshape(self.num_envs, -1)
-        volts = self._to_volts(a) if self._to_volts is not None else a
-        obs, reward, terminated, truncated, info = self.venv.step(volts)
+        obs, reward, terminated, truncated, info = self._plant_step(a)
         self.last_info = info
         dones = terminated | truncated
         self._ep_return += reward

@@ -1,0 +1,94 @@
+"""The residual agent's rule and its batched env: hand values, and the batched env against the
+single-env wrapper it replaces in training."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import pma_gym  # noqa: F401
+from baselines import FlatnessController
+from pma_gym.params import PMAParams
+from pma_gym.rollout import rollout
+
+pytest.importorskip("stable_baselines3")
+from stable_baselines3.common.env_util import make_vec_env  # noqa: E402
+
+from train.residual import ResidualRule, make_residual_vec_env  # noqa: E402
+from train.wrappers import make_env  # noqa: E402
+
+DIRECT = {"scale": 1.0, "nominal": {"ms": 0.75}}
+RATE = {"scale": 1.0, "rate": 20.0, "deadband": 0.1, "nominal": {"ms": 0.75}}
+
+
+def test_direct_rule_sets_the_correction_to_scale_times_the_action():
+    rule = ResidualRule(scale=2.0)
+    np.testing.assert_array_equal(rule.next_correction(0.7, np.array([-1.5, -0.25, 0.0, 0.5, 3.0]), 0.01),
+                                  [-2.0, -0.5, 0.0, 1.0, 2.0])
+    assert rule.n_extra == 1
+
+
+def test_rate_rule_moves_the_correction_past_the_deadband_and_stops_at_the_bound():
+    rule = ResidualRule(scale=1.0, rate=20.0, deadband=0.1)  # at most 0.2 V per 10 ms
+    c = np.array([0.3, 0.3, 0.3, 0.3, 0.9, -0.95])
+    a = np.array([0.1, -0.05, 1.0, -0.55, 1.0, -1.0])
+    # (|a| - 0.1) / 0.9 of 0.2 V: 0, 0, +0.2, -0.1; then clipped at +-1 V
+    np.testing.assert_allclose(rule.next_correction(c, a, 0.01), [0.3, 0.3, 0.5, 0.2, 1.0, -1.0], atol=1e-15)
+    assert rule.n_extra == 2
+
+
+@pytest.mark.parametrize("settings, match", [
+    ({"scale": 0.0}, r"residual scale = 0\.0 V"),
+    ({"rate": -1.0}, r"residual rate = -1\.0 V/s"),
+    ({"rate": 5.0, "deadband": 1.0}, r"residual deadband = 1\.0 .*\[0, 1\)"),
+    ({"deadband": 0.2}, "deadband needs a rate"),
+    ({"scal": 1.0}, r"\['scal'\] are not allowed; valid keys are \['scale', 'nominal', 'rate', 'deadband'\]"),
+])
+def test_bad_residual_settings_are_refused_by_name(settings, match):
+    with pytest.raises(ValueError, match=match):
+        ResidualRule.from_config(settings)
+
+
+def test_rate_rule_inside_the_deadband_is_the_nominal_flatness_controller():
+    env = make_env("pma_gym/PMAJoint-v0", "thesis-7", 0.01, RATE)
+    env.reset(seed=0)
+    assert env.observation_space.shape == (11,)
+    ys, done = [], False
+    while not done:
+        obs, _, te, tr, info = env.step(np.full(1, 0.09))
+        assert obs[-1] == 0.0  # the correction stays 0
+        ys.append(info["y"])
+        done = te or tr
+    ref = rollout(gym.make("pma_gym/PMAJoint-v0", scenario="thesis-7"),
+                  FlatnessController("joint", knowledge="nominal", params=PMAParams(ms=0.75)))
+    np.testing.assert_array_equal(np.array(ys), ref.y[10::10])
+
+
+@pytest.mark.parametrize("residual", [DIRECT, RATE], ids=["direct", "rate"])
+def test_batched_residual_env_steps_as_the_single_env_wrapper(residual):
+    """The same actions give the same observations, rewards and episode ends as SB3's
+    DummyVecEnv over ResidualWrapper envs, up to the first end (after it the batched env runs
+    the rest of the hold in the next episode, as its docstring says)."""
+    n = 4
+    batched = make_residual_vec_env("pma_gym/PMAJoint-v0", n, residual, seed=3, scenario="random")
+    single = make_vec_env(lambda: make_env("pma_gym/PMAJoint-v0", "random", 0.01, residual), n_envs=n, seed=3)
+    assert batched.observation_space == single.observation_space
+    ob, os_ = batched.reset(), single.reset()
+    np.testing.assert_allclose(ob, os_, rtol=0, atol=1e-6)
+    rng = np.random.default_rng(0)
+    ended = False
+    for _ in range(400):
+        a = rng.uniform(-1, 1, (n, 1)).astype(np.float32)
+        ob, rb, db, ib = batched.step(a)
+        os_, rs, ds, is_ = single.step(a)
+        np.testing.assert_array_equal(db, ds)
+        np.testing.assert_allclose(rb, rs, rtol=1e-5, atol=1e-9)
+        for i in np.flatnonzero(ds):
+            np.testing.assert_allclose(ib[i]["terminal_observation"], is_[i]["terminal_observation"], atol=1e-6)
+            assert ib[i]["TimeLimit.truncated"] == is_[i]["TimeLimit.truncated"]
+        if ds.any():
+            ended = True
+            break
+        np.testing.assert_allclose(ob, os_, rtol=0, atol=1e-6)
+    assert ended  # random corrections end an episode within 4 s: the end was compared
