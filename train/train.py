@@ -6,7 +6,10 @@ Output folder ``out``:
 * ``vecnormalize.json`` / ``vecnormalize_best.json``: observation (and reward) statistics of both
   (``train.norm``: numbers only, no pickle);
 * ``config.yml``: algorithm, env id, resolved hyperparameters, seed, git revision, wall time;
-* ``evaluations.npz``: the evaluation callback's log; ``checkpoints/`` and ``tb/`` (not committed).
+* ``evaluations.npz``: the evaluation callback's log;
+* ``checkpoints/``: every ``checkpoint_freq`` steps the model, its statistics (JSON) and a line
+  ``steps,wall_s`` of ``progress.csv`` (``scripts/time_to_target.py`` reads them; not committed);
+  ``tb/``: TensorBoard logs (not committed).
 """
 
 from __future__ import annotations
@@ -114,7 +117,7 @@ def train_into(
     evaluation (its ``parent`` is the ``EvalCallback``; ``pma-gym sweep`` reports to Ray Tune there).
     """
     import torch
-    from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback, EvalCallback
+    from stable_baselines3.common.callbacks import CallbackList, EvalCallback
     from stable_baselines3.common.vec_env import VecNormalize
 
     torch.set_num_threads(int(threads))
@@ -177,9 +180,20 @@ def train_into(
                            n_eval_episodes=len(held_out.scenarios), eval_freq=freq, log_path=str(out),
                            best_model_save_path=str(out),
                            deterministic=True, verbose=0)
-    ckpt = CheckpointCallback(max(1, int(pipe.get("checkpoint_freq", 50_000)) // n_envs),
-                              str(out / "checkpoints"), name_prefix=algo,
-                              save_vecnormalize=bool(norm))
+    every = max(1, int(pipe.get("checkpoint_freq", 50_000)) // n_envs)
+
+    class _Checkpoint(BaseCallback):  # model, statistics (JSON) and wall time, for time-to-target
+        def _on_step(self) -> bool:
+            if self.n_calls % every == 0:
+                d, steps = out / "checkpoints", self.num_timesteps
+                d.mkdir(exist_ok=True)
+                self.model.save(str(d / f"{algo}_{steps}_steps.zip"))
+                if isinstance(vnorm, VecNormalize):
+                    save_stats(vnorm, d / f"vecnormalize_{steps}_steps.json")
+                with open(d / "progress.csv", "a") as fh:
+                    fh.write(f"{steps},{time.time() - t0:.1f}\n")
+            return True
+
     config = {
         "algo": algo, "env_id": env_id, "seed": int(seed), "residual": bool(residual),
         "hyperparams": hp, "git_revision": git_revision(), "torch_threads": int(threads),
@@ -187,7 +201,7 @@ def train_into(
     }
     (out / "config.yml").write_text(yaml.safe_dump(config, sort_keys=False))
     t0, cpu0 = time.time(), time.process_time()
-    callbacks = CallbackList([eval_cb, ckpt, _WallClock()])
+    callbacks = CallbackList([eval_cb, _Checkpoint(), _WallClock()])
     model.learn(total_timesteps=int(pipe["n_timesteps"]), callback=callbacks, progress_bar=progress_bar)
     wall, cpu = time.time() - t0, time.process_time() - cpu0
     model.save(str(out / "model.zip"))

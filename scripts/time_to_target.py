@@ -1,0 +1,99 @@
+"""Wall minutes of training until an agent meets the benchmark targets on the thesis joint scenarios.
+
+Every checkpoint a training kept (``checkpoints/``: model, JSON statistics and ``progress.csv`` with
+the wall time at each) is benchmarked on thesis-6 ... thesis-15 next to the flatness controllers,
+and the targets are checked:
+
+* plain agents: the IQM over the ten scenarios of its RMS error (t >= 0.5 s) over the nominal
+  flatness controller's at most 1.5, at most 3x the oracle's on every scenario, no early end;
+* residual agents: below the nominal controller's RMS error on every scenario but thesis-8, within
+  2x the oracle's on thesis-8, and a total variation of U at most 3x the nominal controller's on the
+  constant set points thesis-8, 9 and 11.
+
+Prints one line per checkpoint and the first one that meets every target (its wall minutes are
+those of the training run, as ``progress.csv`` recorded them).
+
+Usage: python scripts/time_to_target.py AGENT_DIR [AGENT_DIR ...] [--every N]
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import shutil
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from pma_gym.apps.benchmark import run_benchmark
+from pma_gym.apps.stats import iqm
+
+SCENARIOS = [f"thesis-{k}" for k in range(6, 16)]
+CONSTANT = ("thesis-8", "thesis-9", "thesis-11")
+KEY = "rms_error_from_0.5s"
+
+
+def targets(agent: dict, nominal: dict, oracle: dict, residual: bool) -> tuple[bool, str]:
+    """(all met, a summary) for one agent's rows against the baselines' (scenario -> row)."""
+    rn = {s: agent[s][KEY] / nominal[s][KEY] for s in SCENARIOS}
+    ro = {s: agent[s][KEY] / oracle[s][KEY] for s in SCENARIOS}
+    ended = sum(agent[s]["terminated"] > 0 for s in SCENARIOS)
+    if not residual:
+        score = iqm(np.array([[rn[s] for s in SCENARIOS]]))
+        worst = max(ro, key=ro.get)
+        ok = score <= 1.5 and ro[worst] <= 3.0 and ended == 0
+        return ok, f"IQM ratio {score:.3g}, worst vs oracle {ro[worst]:.3g} ({worst}), {ended} ended early"
+    above = [s for s in SCENARIOS if s != "thesis-8" and rn[s] >= 1.0]
+    tv = {s: agent[s]["total_variation_u"] / nominal[s]["total_variation_u"] for s in CONSTANT}
+    ok = not above and ro["thesis-8"] <= 2.0 and max(tv.values()) <= 3.0 and ended == 0
+    return ok, (f"not below nominal on {above or 'none'}, thesis-8 {ro['thesis-8']:.3g}x oracle, "
+                f"TV of U {', '.join(f'{tv[s]:.2g}' for s in CONSTANT)}x nominal, {ended} ended early")
+
+
+def checkpoints(folder: Path) -> list[tuple[int, float, Path, Path | None]]:
+    """(steps, wall s, model zip, statistics json) of every checkpoint of a training folder."""
+    d = folder / "checkpoints"
+    if not (d / "progress.csv").is_file():
+        raise SystemExit(f"{folder}: no checkpoints/progress.csv (a training from before it was written?)")
+    out = []
+    for steps, wall in csv.reader(open(d / "progress.csv")):
+        model = next(d.glob(f"*_{steps}_steps.zip"))
+        stats = d / f"vecnormalize_{steps}_steps.json"
+        out.append((int(steps), float(wall), model, stats if stats.is_file() else None))
+    return out
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    p.add_argument("agents", nargs="+", help="training output folders (with checkpoints/)")
+    p.add_argument("--every", type=int, default=1, help="benchmark every N-th checkpoint (default 1)")
+    args = p.parse_args()
+    base, _ = run_benchmark(["flatness-nominal", "flatness-oracle"], SCENARIOS, [0], progress=False)
+    nominal = {r["scenario"]: r for r in base if r["policy"] == "flatness-nominal"}
+    oracle = {r["scenario"]: r for r in base if r["policy"] == "flatness-oracle"}
+    for folder in map(Path, args.agents):
+        import yaml
+
+        residual = bool(yaml.safe_load((folder / "config.yml").read_text()).get("residual"))
+        first = None
+        for steps, wall, model, stats in checkpoints(folder)[args.every - 1::args.every]:
+            with tempfile.TemporaryDirectory() as tmp:
+                agent = Path(tmp) / folder.name
+                agent.mkdir()
+                shutil.copy(folder / "config.yml", agent / "config.yml")
+                shutil.copy(model, agent / "model.zip")
+                if stats is not None:
+                    shutil.copy(stats, agent / "vecnormalize.json")
+                rows, _ = run_benchmark([str(agent)], SCENARIOS, [0], which="final", progress=False)
+            ok, text = targets({r["scenario"]: r for r in rows}, nominal, oracle, residual)
+            verdict = "MET" if ok else "not met"
+            print(f"{folder.name} {steps:>9} steps {wall / 60:6.1f} min: {verdict}; {text}", flush=True)
+            if ok and first is None:
+                first = (steps, wall)
+        print(f"{folder.name}: " + (f"targets first met at {first[0]} steps, {first[1] / 60:.1f} wall minutes"
+                                    if first else "targets not met at any checkpoint"), flush=True)
+
+
+if __name__ == "__main__":
+    main()
