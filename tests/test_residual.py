@@ -85,7 +85,8 @@ def test_batched_residual_env_steps_as_the_single_env_wrapper(residual):
         np.testing.assert_array_equal(db, ds)
         np.testing.assert_allclose(rb, rs, rtol=1e-5, atol=1e-9)
         for i in np.flatnonzero(ds):
-            np.testing.assert_allclose(ib[i]["terminal_observation"], is_[i]["terminal_observation"], atol=1e-6)
+            np.testing.assert_allclose(ib[i]["terminal_observation"], is_[i]["terminal_observation"],
+                                       atol=1e-6)
             assert ib[i]["TimeLimit.truncated"] == is_[i]["TimeLimit.truncated"]
         if ds.any():
             ended = True

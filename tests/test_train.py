@@ -163,8 +163,8 @@ def test_residual_agent_with_a_rate_rule_trains_on_the_batched_env_and_acts_so_i
 
     rate = {"scale": 1.0, "rate": 20.0, "deadband": 0.1, "nominal": {"ms": 0.75}}
     out = run_training("ppo", "pma_gym/PMAJoint-v0", tmp_path / "r", timesteps=512, seed=2, residual=True,
-                       overrides={**TINY["ppo"], **COMMON, "n_envs": 4, "residual": rate, "checkpoint_freq": 256},
-                       progress_bar=False)
+                       overrides={**TINY["ppo"], **COMMON, "n_envs": 4, "residual": rate,
+                                  "checkpoint_freq": 256}, progress_bar=False)
     import yaml
 
     # a checkpoint every 256 steps (64 calls of 4 envs): model, JSON statistics, wall time
