@@ -20,6 +20,7 @@ from train.wrappers import make_env  # noqa: E402
 
 DIRECT = {"scale": 1.0, "nominal": {"ms": 0.75}}
 RATE = {"scale": 1.0, "rate": 20.0, "deadband": 0.1, "nominal": {"ms": 0.75}}
+BAND = {"scale": 1.0, "band": 0.1, "nominal": {"ms": 0.75}}
 
 
 def test_direct_rule_sets_the_correction_to_scale_times_the_action():
@@ -38,12 +39,23 @@ def test_rate_rule_moves_the_correction_past_the_deadband_and_stops_at_the_bound
     assert rule.n_extra == 2
 
 
+def test_direct_rule_with_a_band_holds_the_correction_until_the_action_leaves_the_band():
+    rule = ResidualRule(scale=1.0, band=0.1)
+    c = np.array([0.3, 0.3, 0.3, -0.2])
+    a = np.array([0.35, 0.25, 0.45, 0.5])  # targets 0.35, 0.25 (within 0.1: held), 0.45, 0.5 (moved)
+    np.testing.assert_array_equal(rule.next_correction(c, a, 0.01), [0.3, 0.3, 0.45, 0.5])
+    assert rule.n_extra == 2
+
+
 @pytest.mark.parametrize("settings, match", [
     ({"scale": 0.0}, r"residual scale = 0\.0 V"),
     ({"rate": -1.0}, r"residual rate = -1\.0 V/s"),
     ({"rate": 5.0, "deadband": 1.0}, r"residual deadband = 1\.0 .*\[0, 1\)"),
     ({"deadband": 0.2}, "deadband needs a rate"),
-    ({"scal": 1.0}, r"\['scal'\] are not allowed; valid keys are \['scale', 'nominal', 'rate', 'deadband'\]"),
+    ({"band": 2.5, "scale": 1.0}, r"residual band = 2\.5 V .*\[0, 2\*scale\)"),
+    ({"band": 0.1, "rate": 5.0}, "band is for the direct rule"),
+    ({"scal": 1.0}, r"\['scal'\] are not allowed; valid keys are \['scale', 'nominal', 'rate', "
+                    r"'deadband', 'band'\]"),
 ])
 def test_bad_residual_settings_are_refused_by_name(settings, match):
     with pytest.raises(ValueError, match=match):
@@ -65,7 +77,7 @@ def test_rate_rule_inside_the_deadband_is_the_nominal_flatness_controller():
     np.testing.assert_array_equal(np.array(ys), ref.y[10::10])
 
 
-@pytest.mark.parametrize("residual", [DIRECT, RATE], ids=["direct", "rate"])
+@pytest.mark.parametrize("residual", [DIRECT, RATE, BAND], ids=["direct", "rate", "band"])
 def test_batched_residual_env_steps_as_the_single_env_wrapper(residual):
     """The same actions give the same observations, rewards and episode ends as SB3's
     DummyVecEnv over ResidualWrapper envs, up to the first end (after it the batched env runs
@@ -78,7 +90,7 @@ def test_batched_residual_env_steps_as_the_single_env_wrapper(residual):
     np.testing.assert_allclose(ob, os_, rtol=0, atol=1e-6)
     rng = np.random.default_rng(0)
     ended = False
-    for _ in range(400):
+    for _ in range(901):  # an episode is 900 agent steps
         a = rng.uniform(-1, 1, (n, 1)).astype(np.float32)
         ob, rb, db, ib = batched.step(a)
         os_, rs, ds, is_ = single.step(a)
@@ -92,4 +104,4 @@ def test_batched_residual_env_steps_as_the_single_env_wrapper(residual):
             ended = True
             break
         np.testing.assert_allclose(ob, os_, rtol=0, atol=1e-6)
-    assert ended  # random corrections end an episode within 4 s: the end was compared
+    assert ended  # by termination, or by the time limit: the end was compared

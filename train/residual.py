@@ -6,12 +6,15 @@ per control period and its correction is held in between. ``ResidualRule`` says 
 a in [-1, 1] sets the correction, and is the one rule used in training (``ResidualVecEnv`` here,
 ``train.wrappers.ResidualWrapper`` on single envs) and at benchmark time (``train.agent``):
 
-* ``rate`` absent (the first design): the action is the correction, c = scale * a;
+* ``rate`` absent (the first design): the action is the correction, c = scale * a; with a
+  ``band`` [V] the held correction moves to scale * a only where that differs from it by more than
+  the band (hysteresis), so small wanderings of the policy's output leave U alone;
 * ``rate`` [V/s] given: the action moves the correction, c <- clip(c + rate * period * d(a),
   +-scale), where d(a) is zero for |a| <= ``deadband`` and rises linearly to +-1 at |a| = 1. The
   correction then changes only where the agent pushes it past the deadband, so a policy that holds
-  still on a constant set point adds no jitter to U. The observation gains c / scale, which is part
-  of the agent's state.
+  still on a constant set point adds no jitter to U.
+
+With a rate or a band the observation gains c / scale, which is then part of the agent's state.
 
 Either way the observation gains U_nominal / u_max.
 """
@@ -27,7 +30,7 @@ from gymnasium import spaces
 from pma_gym.envs.batch_info import take_info
 from pma_gym.envs.sb3 import PMASB3VecEnv
 
-KEYS = ("scale", "nominal", "rate", "deadband")
+KEYS = ("scale", "nominal", "rate", "deadband", "band")
 
 
 @dataclass(frozen=True)
@@ -37,6 +40,7 @@ class ResidualRule:
     scale: float = 2.0  # V: the correction's bound (direct: the action's full scale)
     rate: float | None = None  # V/s: the action moves the correction at up to this rate
     deadband: float = 0.0  # |a| up to this holds the correction (rate rule only)
+    band: float = 0.0  # V: the direct rule keeps the correction while scale*a is this close to it
 
     def __post_init__(self) -> None:
         if not (np.isfinite(self.scale) and self.scale > 0):
@@ -49,6 +53,10 @@ class ResidualRule:
             raise ValueError(f"residual deadband = {self.deadband!r} is not allowed; it must be in [0, 1)")
         if self.deadband and self.rate is None:
             raise ValueError("residual deadband needs a rate (the deadband holds a rate correction)")
+        if not (0.0 <= self.band < 2 * self.scale):
+            raise ValueError(f"residual band = {self.band!r} V is not allowed; it must be in [0, 2*scale)")
+        if self.band and self.rate is not None:
+            raise ValueError("residual band is for the direct rule; a rate rule holds with its deadband")
 
     @classmethod
     def from_config(cls, residual: dict | None) -> ResidualRule:
@@ -60,26 +68,27 @@ class ResidualRule:
             raise ValueError(f"residual settings {unknown} are not allowed; valid keys are {list(KEYS)}")
         rate = residual.get("rate")
         return cls(scale=float(residual.get("scale", 2.0)), rate=None if rate is None else float(rate),
-                   deadband=float(residual.get("deadband", 0.0)))
+                   deadband=float(residual.get("deadband", 0.0)), band=float(residual.get("band", 0.0)))
 
     @property
     def n_extra(self) -> int:
         """Entries the rule adds to the plant's observation."""
-        return 1 if self.rate is None else 2
+        return 1 if self.rate is None and not self.band else 2
 
     def next_correction(self, c: Any, a: Any, period: float) -> Any:
         """The correction [V] held for the next control period, from the held one ``c`` and the
         action ``a`` (clipped to [-1, 1]); any batch shape."""
         a = np.clip(a, -1.0, 1.0)
         if self.rate is None:
-            return self.scale * a
+            target = self.scale * a
+            return target if not self.band else np.where(np.abs(target - c) > self.band, target, c)
         push = np.maximum(np.abs(a) - self.deadband, 0.0) / (1.0 - self.deadband)
         return np.clip(c + np.sign(a) * push * self.rate * period, -self.scale, self.scale)
 
     def extra_obs(self, u_nom: Any, c: Any, u_max: float) -> list:
         """The entries appended to the observation: U_nominal / u_max (and c / scale)."""
         extra = [np.asarray(u_nom, dtype=float) / u_max]
-        if self.rate is not None:
+        if self.n_extra == 2:
             extra.append(np.asarray(c, dtype=float) / self.scale)
         return extra
 
