@@ -85,6 +85,12 @@ class ResidualRule:
         push = np.maximum(np.abs(a) - self.deadband, 0.0) / (1.0 - self.deadband)
         return np.clip(c + np.sign(a) * push * self.rate * period, -self.scale, self.scale)
 
+    def observation_space(self, inner: spaces.Box) -> spaces.Box:
+        """The plant's observation space with the rule's entries (in [-1, 1]) appended."""
+        k = self.n_extra
+        return spaces.Box(np.append(inner.low, -np.ones(k)).astype(np.float32),
+                          np.append(inner.high, np.ones(k)).astype(np.float32), dtype=np.float32)
+
     def extra_obs(self, u_nom: Any, c: Any, u_max: float) -> list:
         """The entries appended to the observation: U_nominal / u_max (and c / scale)."""
         extra = [np.asarray(u_nom, dtype=float) / u_max]
@@ -146,11 +152,7 @@ class ResidualVecEnv(PMASB3VecEnv):
         self.controller, self.rule, self.hold = controller, rule, int(hold)
         self.u_max = float(venv.u_max)
         self.period = self.hold * float(venv.dt)
-        inner = venv.single_observation_space
-        k = rule.n_extra
-        self.observation_space = spaces.Box(
-            np.append(inner.low, -np.ones(k)).astype(np.float32),
-            np.append(inner.high, np.ones(k)).astype(np.float32), dtype=np.float32)
+        self.observation_space = rule.observation_space(venv.single_observation_space)
         self.action_space = spaces.Box(-1.0, 1.0, (1,), dtype=np.float32)
         self._c = np.zeros(self.num_envs)
         self._u_nom = np.zeros(self.num_envs)

@@ -41,11 +41,7 @@ class ResidualWrapper(gym.Wrapper):
         self.u_max = float(env.unwrapped.u_max)
         self.period = self.hold * float(env.unwrapped.dt)
         self.action_space = spaces.Box(-1.0, 1.0, (1,), dtype=np.float32)
-        inner, k = env.observation_space, self.rule.n_extra
-        self.observation_space = spaces.Box(
-            np.append(inner.low, -np.ones(k)).astype(np.float32),
-            np.append(inner.high, np.ones(k)).astype(np.float32), dtype=np.float32,
-        )
+        self.observation_space = self.rule.observation_space(env.observation_space)
         self._u_nom, self._c = 0.0, 0.0
 
     def _augment(self, obs: np.ndarray, info: dict) -> np.ndarray:
