@@ -58,6 +58,19 @@ def test_hp_sweep_two_trials_and_train_reads_it(tmp_path, ray_local):
 
 
 @pytest.mark.slow
+def test_trial_cut_before_its_first_evaluation_fails_with_a_reason_not_the_sweep(tmp_path, ray_local):
+    """A trial that the wall-clock budget stops before any evaluation has no metric for Tune: it
+    fails on its own, and a sweep with no trial left says why."""
+    over = sweep.nest({k: yaml.safe_load(v) for k, v in (i.split("=") for i in TINY)})
+    over["eval_freq"] = 10**9
+    with pytest.raises(ValueError, match="no trial .* reported 'eval_reward'.*before its first evaluation"):
+        sweep.run_sweep("seeds", "cut", tmp_path / "cut", seeds=[1], timesteps=1024, overrides=over,
+                        verbose=0)
+    rows = _rows(tmp_path / "cut" / "trials.csv")
+    assert len(rows) == 1 and "before its first evaluation" in rows[0]["error"]
+
+
+@pytest.mark.slow
 def test_seed_sweep_is_one_trial_per_seed(tmp_path, ray_local):
     out = tmp_path / "seeds"
     sweep.run_sweep("seeds", "cfg", out, seeds=[3, 4], timesteps=1024, overrides=sweep.nest(

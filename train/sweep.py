@@ -141,9 +141,12 @@ def agent_trial(config: dict, fixed: dict) -> None:
     out = Path(fixed["folder"]) / "trials" / _trial_name(fixed["name"], {"seed": seed} if not config
                                                          else config)
 
+    reports = []
+
     class Report(BaseCallback):
         def _on_step(self) -> bool:
             ev = self.parent
+            reports.append(self.num_timesteps)
             tune.report({"eval_reward": float(ev.last_mean_reward), "timesteps": int(self.num_timesteps),
                          "best_eval_reward": float(ev.best_mean_reward), "seed": seed,
                          "trial_dir": str(out)})
@@ -154,6 +157,11 @@ def agent_trial(config: dict, fixed: dict) -> None:
     train_into(fixed["algo"], fixed["env_id"], out, timesteps=fixed["timesteps"], seed=seed,
                  residual=fixed["residual"], overrides=overrides, progress_bar=False,
                  vec_env=fixed["vec_env"], max_wall_s=fixed["max_wall_s"], after_eval=Report())
+    if not reports:  # Tune needs the metric from every trial: this one ends as a failed trial
+        raise RuntimeError(f"trial {out.name} ended before its first evaluation (eval_freq "
+                           f"{overrides.get('eval_freq', 'from the YAML')} steps; the wall-clock budget "
+                           f"{fixed['max_wall_s']} s or the step budget ran out first): raise --max-minutes "
+                           "or --timesteps, or lower eval_freq")
 
 
 def baseline_settings(base: str, config: dict) -> dict:
@@ -310,7 +318,9 @@ def write_results(folder: Path, grid: Any, kind: str, metric: str, mode: str, fi
     rows = []
     for res in grid:
         if res.metrics is None or metric not in (res.metrics or {}):
-            rows.append({"trial": res.path and Path(res.path).name, "error": str(res.error)[:200]})
+            lines = [line for line in str(res.error).splitlines() if line.strip()]
+            rows.append({"trial": res.path and Path(res.path).name,  # the exception's own line
+                         "error": (lines[-1] if lines else "")[:300]})
             continue
         df = res.metrics_dataframe
         values = df[metric].astype(float)
@@ -334,7 +344,9 @@ def write_results(folder: Path, grid: Any, kind: str, metric: str, mode: str, fi
         w.writerows(rows)
     ok = [r for r in rows if f"best_{metric}" in r]
     if not ok:
-        raise ValueError(f"no trial of the sweep in {folder} reported {metric!r}; see {folder}/ray")
+        why = next((r["error"] for r in rows if r.get("error") and r["error"] != "None"), "")
+        raise ValueError(f"no trial of the sweep in {folder} reported {metric!r}; see {folder}/ray"
+                         + (f"; the first error: {why}" if why else ""))
     best = (max if mode == "max" else min)(ok, key=lambda r: r[f"best_{metric}"])
     config = {k[len("config/"):]: v for k, v in best.items() if k.startswith("config/")}
     out: dict[str, Any] = {"kind": kind, "metric": metric, "mode": mode, "value": best[f"best_{metric}"],
