@@ -19,7 +19,7 @@ from train.residual import ResidualRule, make_residual_vec_env  # noqa: E402
 from train.wrappers import make_env  # noqa: E402
 
 DIRECT = {"scale": 1.0, "nominal": {"ms": 0.75}}
-RATE = {"scale": 1.0, "rate": 20.0, "deadband": 0.1, "nominal": {"ms": 0.75}}
+RATE = {"scale": 1.0, "rate": 20.0, "deadband": 0.1, "change_weight": 0.05, "nominal": {"ms": 0.75}}
 BAND = {"scale": 1.0, "band": 0.1, "nominal": {"ms": 0.75}}
 
 
@@ -47,6 +47,13 @@ def test_direct_rule_with_a_band_holds_the_correction_until_the_action_leaves_th
     assert rule.n_extra == 2
 
 
+def test_change_charge_is_the_weighted_total_variation_of_the_correction():
+    rule = ResidualRule(scale=2.0, rate=20.0, deadband=0.1, change_weight=0.5)
+    np.testing.assert_allclose(rule.change_charge(np.array([0.3, 0.3, -1.0]), np.array([0.5, 0.3, -0.2])),
+                               [0.5 * 0.2 / 2, 0.0, 0.5 * 0.8 / 2])
+    assert ResidualRule().change_charge(0.0, 1.0) == 0.0
+
+
 @pytest.mark.parametrize("settings, match", [
     ({"scale": 0.0}, r"residual scale = 0\.0 V"),
     ({"rate": -1.0}, r"residual rate = -1\.0 V/s"),
@@ -54,8 +61,9 @@ def test_direct_rule_with_a_band_holds_the_correction_until_the_action_leaves_th
     ({"deadband": 0.2}, "deadband needs a rate"),
     ({"band": 2.5, "scale": 1.0}, r"residual band = 2\.5 V .*\[0, 2\*scale\)"),
     ({"band": 0.1, "rate": 5.0}, "band is for the direct rule"),
+    ({"change_weight": -0.1}, r"change_weight = -0\.1 .*>= 0"),
     ({"scal": 1.0}, r"\['scal'\] are not allowed; valid keys are \['scale', 'nominal', 'rate', "
-                    r"'deadband', 'band'\]"),
+                    r"'deadband', 'band', 'change_weight'\]"),
 ])
 def test_bad_residual_settings_are_refused_by_name(settings, match):
     with pytest.raises(ValueError, match=match):

@@ -16,6 +16,11 @@ a in [-1, 1] sets the correction, and is the one rule used in training (``Residu
 
 With a rate or a band the observation gains c / scale, which is then part of the agent's state.
 
+``change_weight`` charges the agent for moving its correction: the training reward of an agent step
+is the mean of the plant's rewards over the hold minus change_weight * |c_new - c| / scale. The
+charge is the correction's total variation, the measure of a jittery voltage, so a change has to
+pay for itself in tracking error; dithering (a correction that moves every step) never does.
+
 Either way the observation gains U_nominal / u_max.
 """
 
@@ -30,7 +35,7 @@ from gymnasium import spaces
 from pma_gym.envs.batch_info import take_info
 from pma_gym.envs.sb3 import PMASB3VecEnv
 
-KEYS = ("scale", "nominal", "rate", "deadband", "band")
+KEYS = ("scale", "nominal", "rate", "deadband", "band", "change_weight")
 
 
 @dataclass(frozen=True)
@@ -41,6 +46,7 @@ class ResidualRule:
     rate: float | None = None  # V/s: the action moves the correction at up to this rate
     deadband: float = 0.0  # |a| up to this holds the correction (rate rule only)
     band: float = 0.0  # V: the direct rule keeps the correction while scale*a is this close to it
+    change_weight: float = 0.0  # training reward charge per unit |change of c| / scale
 
     def __post_init__(self) -> None:
         if not (np.isfinite(self.scale) and self.scale > 0):
@@ -57,6 +63,9 @@ class ResidualRule:
             raise ValueError(f"residual band = {self.band!r} V is not allowed; it must be in [0, 2*scale)")
         if self.band and self.rate is not None:
             raise ValueError("residual band is for the direct rule; a rate rule holds with its deadband")
+        if not (np.isfinite(self.change_weight) and self.change_weight >= 0):
+            raise ValueError(f"residual change_weight = {self.change_weight!r} is not allowed; it must be a "
+                             "number >= 0")
 
     @classmethod
     def from_config(cls, residual: dict | None) -> ResidualRule:
@@ -68,7 +77,8 @@ class ResidualRule:
             raise ValueError(f"residual settings {unknown} are not allowed; valid keys are {list(KEYS)}")
         rate = residual.get("rate")
         return cls(scale=float(residual.get("scale", 2.0)), rate=None if rate is None else float(rate),
-                   deadband=float(residual.get("deadband", 0.0)), band=float(residual.get("band", 0.0)))
+                   deadband=float(residual.get("deadband", 0.0)), band=float(residual.get("band", 0.0)),
+                   change_weight=float(residual.get("change_weight", 0.0)))
 
     @property
     def n_extra(self) -> int:
@@ -84,6 +94,10 @@ class ResidualRule:
             return target if not self.band else np.where(np.abs(target - c) > self.band, target, c)
         push = np.maximum(np.abs(a) - self.deadband, 0.0) / (1.0 - self.deadband)
         return np.clip(c + np.sign(a) * push * self.rate * period, -self.scale, self.scale)
+
+    def change_charge(self, c_old: Any, c_new: Any) -> Any:
+        """What moving the correction from ``c_old`` to ``c_new`` costs in training reward."""
+        return self.change_weight * np.abs(np.asarray(c_new) - c_old) / self.scale
 
     def observation_space(self, inner: spaces.Box) -> spaces.Box:
         """The plant's observation space with the rule's entries (in [-1, 1]) appended."""
@@ -173,6 +187,7 @@ class ResidualVecEnv(PMASB3VecEnv):
     def _plant_step(self, a: np.ndarray) -> tuple:
         n = self.num_envs
         c = self.rule.next_correction(self._c, a.reshape(n).astype(float), self.period)
+        charge = self.rule.change_charge(self._c, c)
         done, term, trunc = (np.zeros(n, dtype=bool) for _ in range(3))
         total, count = np.zeros(n), np.zeros(n)
         final_obs = np.full(n, None, dtype=object)
@@ -204,4 +219,4 @@ class ResidualVecEnv(PMASB3VecEnv):
         out = {"final_obs": final_obs, "final_info": {"termination_reason": reasons}}
         for key in self.info_keys:
             out[key] = info[key]
-        return self._augment(obs, u_nom, c), total / count, term, trunc, out
+        return self._augment(obs, u_nom, c), total / count - charge, term, trunc, out

@@ -27,7 +27,8 @@ class ResidualWrapper(gym.Wrapper):
     correction ``c`` set by the agent's action through ``rule`` and held ``hold`` env steps.
 
     The reward is the mean of the inner env's rewards over the held steps (so its scale matches
-    an env whose step is the control period); an episode ends when the inner one does.
+    an env whose step is the control period), less the rule's charge for moving the correction; an
+    episode ends when the inner one does.
     """
 
     def __init__(
@@ -57,7 +58,8 @@ class ResidualWrapper(gym.Wrapper):
 
     def step(self, action: Any):
         a = float(np.asarray(action, dtype=float).reshape(-1)[0])
-        self._c = float(self.rule.next_correction(self._c, a, self.period))
+        c = float(self.rule.next_correction(self._c, a, self.period))
+        charge, self._c = float(self.rule.change_charge(self._c, c)), c
         total, n = 0.0, 0
         for _ in range(self.hold):
             u = np.array([np.clip(self._u_nom + self._c, -self.u_max, self.u_max)], dtype=np.float32)
@@ -66,7 +68,7 @@ class ResidualWrapper(gym.Wrapper):
             total, n = total + r, n + 1
             if terminated or truncated:
                 break
-        return out, total / n, terminated, truncated, info
+        return out, total / n - charge, terminated, truncated, info
 
 
 def make_env(
