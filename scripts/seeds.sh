@@ -17,13 +17,17 @@ shift 2 || true
 SEEDS=${*:-0 1 2 3 4}
 TRAIN=${TRAIN:-pma-gym train}
 OUT=${OUT:-out/seeds/joint-ppo-n256}
-# FLAGS: further train flags (e.g. --residual); HP: the --hp list (default: the batched-env PPO above)
+# FLAGS: further train flags (e.g. --residual); HP: the --hp list (default: the batched-env PPO above);
+# N: plants of the batched env. The residual seeds ran as
+#   OUT=out/seeds/joint-ppo-residual N=64 FLAGS=--residual HP="eval_freq=250000 checkpoint_freq=125000" \
+#     scripts/seeds.sh 1000000 12
 FLAGS=${FLAGS:-}
+N=${N:-256}
 HP=${HP:-learning_rate=1.0e-3 n_steps=64 batch_size=2048 n_epochs=5 eval_freq=250000 checkpoint_freq=10000000}
 mkdir -p "$OUT"
 for s in $SEEDS; do
   # shellcheck disable=SC2086  # FLAGS and HP are word lists
   nice -n 10 $TRAIN --algo ppo --env pma_gym/PMAJoint-v0 --timesteps "$STEPS" --seed "$s" \
-    --out "$OUT/seed$s" --max-minutes "$MIN" --vec-env batched --n-envs 256 --no-progress $FLAGS \
+    --out "$OUT/seed$s" --max-minutes "$MIN" --vec-env batched --n-envs "$N" --no-progress $FLAGS \
     --hp $HP > "$OUT/seed$s.log" 2>&1
 done
