@@ -3,7 +3,7 @@
 # (n_steps 64, batch 2048, 5 epochs, lr 1e-3), one after the other, each with the same step budget
 # and a wall-clock cap (the shared 2-core machine gave a first pair of wall-budgeted runs 6.1 and 2.6
 # CPU minutes in 11-12 minutes, so a wall budget alone made the seeds incomparable).
-# Ran from an export of a commit (git archive HEAD | tar -x -C SNAP; PYTHONPATH=SNAP) so that
+# Ran from an export of a commit (git archive HEAD | tar -x -C SNAP; run in SNAP, OUT absolute) so that
 # edits to the working tree during the runs cannot change them; `python -m train` is `pma-gym train`.
 #
 # Usage: scripts/seeds.sh [STEPS] [MINUTES] [SEED ...]   (default: 1000000 steps, 9 min cap, seeds 0-4)
@@ -17,17 +17,19 @@ shift 2 || true
 SEEDS=${*:-0 1 2 3 4}
 TRAIN=${TRAIN:-pma-gym train}
 OUT=${OUT:-out/seeds/joint-ppo-n256}
-# FLAGS: further train flags (e.g. --residual); HP: the --hp list (default: the batched-env PPO above);
+# FLAGS: further train flags (e.g. --residual); HP: the --hp items, ';' between them (default: the
+# batched-env PPO above);
 # N: plants of the batched env. The residual seeds ran as
-#   OUT=out/seeds/joint-ppo-residual N=64 FLAGS=--residual HP="eval_freq=250000 checkpoint_freq=125000" \
+#   OUT=out/seeds/joint-ppo-residual N=64 FLAGS=--residual HP="eval_freq=250000;checkpoint_freq=125000" \
 #     scripts/seeds.sh 1000000 12
 FLAGS=${FLAGS:-}
 N=${N:-256}
-HP=${HP:-learning_rate=1.0e-3 n_steps=64 batch_size=2048 n_epochs=5 eval_freq=250000 checkpoint_freq=10000000}
+HP=${HP:-learning_rate=1.0e-3;n_steps=64;batch_size=2048;n_epochs=5;eval_freq=250000;checkpoint_freq=10000000}
+IFS=';' read -ra HPS <<< "$HP"  # ';' between items, so that a YAML mapping may hold spaces
 mkdir -p "$OUT"
 for s in $SEEDS; do
-  # shellcheck disable=SC2086  # FLAGS and HP are word lists
+  # shellcheck disable=SC2086  # FLAGS is a word list
   nice -n 10 $TRAIN --algo ppo --env pma_gym/PMAJoint-v0 --timesteps "$STEPS" --seed "$s" \
     --out "$OUT/seed$s" --max-minutes "$MIN" --vec-env batched --n-envs "$N" --no-progress $FLAGS \
-    --hp $HP > "$OUT/seed$s.log" 2>&1
+    --hp "${HPS[@]}" > "$OUT/seed$s.log" 2>&1
 done
