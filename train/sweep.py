@@ -293,6 +293,10 @@ def run_sweep(
                                                    "excludes": ["out/", "results/", ".git/", "docs/"]})
         else:
             path = os.pathsep.join(p for p in (str(ROOT), os.environ.get("PYTHONPATH", "")) if p)
+            # Ray runs its workers niced (19 measured here): on a busy machine the trials would get
+            # only the CPU left over, and a wall-clock budget would end them early. They run at the
+            # priority of this process unless RAY_worker_niceness says otherwise.
+            os.environ.setdefault("RAY_worker_niceness", "0")
             ray.init(num_cpus=num_cpus, include_dashboard=False, log_to_driver=verbose > 1,
                      runtime_env={"env_vars": {"PYTHONPATH": path, "MPLBACKEND": "Agg"}})
     t0 = time.time()
