@@ -8,11 +8,12 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 PMA=${PMA:-pma-gym}
 # the seed sets of scripts/seeds.sh: OUT folder -> results/NAME-seedK
-SETS=${SETS:-"out/seeds/joint-ppo-n256:joint-ppo-n256 out/seeds/joint-ppo-n256-4M:joint-ppo-n256-4M"}
+SETS=${SETS:-"out/seeds/joint-ppo-n256:joint-ppo-n256 out/seeds/joint-ppo-n256-4M:joint-ppo-n256-4M
+  out/seeds/joint-ppo-residual:joint-ppo-residual-cw out/seeds/joint-ppo-residual-early:joint-ppo-residual-cw-16k"}
 
-sweeps() {  # 12 Optuna trials each on 4 of the agents' evaluation episodes, two at a time (the
-            # budget the shared machine left; the 1 ms controllers were not tuned)
-  for spec in "flatness-nominal 10ms" "pid 10ms"; do
+sweeps() {  # 12 Optuna trials each on 4 of the agents' evaluation episodes (the 10 ms pair first, the
+            # 1 ms three in a later session)
+  for spec in "flatness-nominal 10ms" "pid 10ms" "flatness-nominal 1ms" "pid 1ms" "flatness-oracle 1ms"; do
     set -- $spec
     name="$1-$2-tuned"
     period=(); [ "$2" = 10ms ] && period=(--control-period 0.01)
@@ -29,7 +30,7 @@ copy() {  # the trained seeds, without the final model, checkpoints and TensorBo
     for d in "${set%%:*}"/seed*/; do
       s=$(basename "$d")
       mkdir -p "results/${set##*:}-$s"
-      cp "$d"/best_model.zip "$d"/vecnormalize_best.pkl "$d"/config.yml "$d"/evaluations.npz \
+      cp "$d"/best_model.zip "$d"/vecnormalize_best.json "$d"/config.yml "$d"/evaluations.npz \
         "results/${set##*:}-$s/"
     done
   done
@@ -39,8 +40,11 @@ benchmark() {
   local scen=(thesis-6 thesis-7 thesis-8 thesis-9 thesis-10 thesis-11 thesis-12 thesis-13 thesis-14 thesis-15
               sticky-steps mismatch-mass-heavy mismatch-mass-light mismatch-ps-high mismatch-ps-low)
   nice -n 10 $PMA benchmark --agent results/joint-ppo-n256-seed* results/joint-ppo-n256-4M-seed* \
+                results/joint-ppo-residual-cw-seed* results/joint-ppo-residual-cw-16k-seed* \
     --baselines flatness-oracle flatness-nominal pid flatness-oracle@10ms flatness-nominal@10ms pid@10ms \
                 results/sweeps/flatness-nominal-10ms-tuned results/sweeps/pid-10ms-tuned \
+                results/sweeps/flatness-nominal-1ms-tuned results/sweeps/pid-1ms-tuned \
+                results/sweeps/flatness-oracle-1ms-tuned \
     --scenarios "${scen[@]}" --seeds 0 1 2 --out docs/benchmark/seeds --plot-scenario thesis-7 thesis-10 \
     --jobs 2 --no-progress > /dev/null
   # every seed's evaluation rows on their own, next to its model
@@ -48,14 +52,16 @@ benchmark() {
 import csv
 from pathlib import Path
 rows = list(csv.DictReader(open("docs/benchmark/seeds/runs.csv")))
-for d in sorted(Path("results").glob("joint-ppo-n256*-seed*")):
+for d in sorted(Path("results").glob("joint-ppo-*-seed*")):
     mine = [r for r in rows if r["policy"] == d.name]
+    if not mine:  # a folder of another study (the frame stack's)
+        continue
     with open(d / "benchmark.csv", "w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=list(rows[0]))
         w.writeheader()
         w.writerows(mine)
 PY
-  python scripts/training_table.py results | grep -E "^\|( agent |---| joint-ppo-n256)" \
+  python scripts/training_table.py results | grep -E "^\|( agent |---| joint-ppo-n256| joint-ppo-residual-cw)" \
     > docs/benchmark/seeds/training.md
 }
 
