@@ -120,17 +120,22 @@ def test_residual_agent_acts_the_same_in_benchmark_as_in_training(tmp_path):
     out = _train("sac", tmp_path / "res", residual=True, steps=500)
     pol = AgentPolicy(out, which="final")
     assert pol.residual is not None
-    # training-side: the residual wrapper env, actions from the same network and normalisation
+    _acts_as_in_training(pol)
+
+
+def _acts_as_in_training(pol):
+    """The residual agent's outputs on thesis-7: the training-side wrapper env (actions from the same
+    network and normalisation) against the benchmark-side 1 ms env with the policy holding its
+    correction."""
     env = make_env("pma_gym/PMAJoint-v0", "thesis-7", 0.01, pol.residual)
-    obs, info = env.reset(seed=0)
+    obs, _ = env.reset(seed=0)
     ys = []
     for _ in range(100):
         a, _ = pol.model.predict(pol._normalize(obs), deterministic=True)
-        obs, r, te, tr, info = env.step(a)
+        obs, _, te, tr, info = env.step(a)
         ys.append(info["y"])
         if te or tr:
             break
-    # benchmark-side: the 1 ms env with the policy holding its correction
     traj = rollout(gym.make("pma_gym/PMAJoint-v0", scenario="thesis-7", dt=1e-3), pol, seed=0)
     np.testing.assert_allclose(np.array(ys), traj.y[10::10][: len(ys)], rtol=0, atol=1e-12)
 
@@ -177,18 +182,7 @@ def test_residual_agent_with_a_rate_rule_trains_on_the_batched_env_and_acts_so_i
     assert not list((out / "checkpoints").glob("*.pkl"))
 
     assert yaml.safe_load((out / "config.yml").read_text())["vec_env_class"] == "ResidualVecEnv"
-    pol = AgentPolicy(out, which="final")
-    env = make_env("pma_gym/PMAJoint-v0", "thesis-7", 0.01, pol.residual)
-    obs, _ = env.reset(seed=0)
-    ys = []
-    for _ in range(100):
-        a, _ = pol.model.predict(pol._normalize(obs), deterministic=True)
-        obs, _, te, tr, info = env.step(a)
-        ys.append(info["y"])
-        if te or tr:
-            break
-    traj = rollout(gym.make("pma_gym/PMAJoint-v0", scenario="thesis-7", dt=1e-3), pol, seed=0)
-    np.testing.assert_allclose(np.array(ys), traj.y[10::10][: len(ys)], rtol=0, atol=1e-12)
+    _acts_as_in_training(AgentPolicy(out, which="final"))
 
 
 def test_failed_training_leaves_no_output_folder(tmp_path):
