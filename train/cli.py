@@ -34,6 +34,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                         "SB3's DummyVecEnv over single envs (the fallback, and the residual agents')")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--verbose", type=int, default=0)
+    p.add_argument("--params", default=None, metavar="FILE",
+                   help="YAML of the plant's parameters (e.g. `pma-gym identify`'s params.yaml): the base "
+                        "parameters of the training and evaluation envs; a parameter the sampler "
+                        "randomises is pinned to the file's value")
     p.add_argument("--max-minutes", type=float, default=None,
                    help="stop after this much wall time (> 0) and save what was trained")
     p.set_defaults(func=_run)
@@ -54,6 +58,9 @@ def require_train_extra(what: str = "training") -> None:
 
 
 def _run(args: argparse.Namespace) -> int:
+    from pma_gym.apps.paramfile import load_params
+
+    params = load_params(args.params)  # a bad file fails before torch is needed
     require_train_extra()
     from train.config import parse_overrides
     from train.train import run_training
@@ -77,7 +84,7 @@ def _run(args: argparse.Namespace) -> int:
         control_period=args.control_period, n_envs=args.n_envs, overrides=overrides,
         tensorboard=args.tensorboard, threads=args.threads, progress_bar=not args.no_progress,
         vec_env=args.vec_env, verbose=args.verbose,
-        max_wall_s=None if args.max_minutes is None else 60.0 * args.max_minutes,
+        max_wall_s=None if args.max_minutes is None else 60.0 * args.max_minutes, params=params or None,
     )
     print(f"saved to {out}")
     return 0

@@ -11,6 +11,7 @@ Output folder ``out``:
 
 from __future__ import annotations
 
+import copy
 import os
 import subprocess
 import time
@@ -74,6 +75,35 @@ def build_vec_env(env_id: str, pipe: dict, n_envs: int, seed: int, scenario: Any
     return make_vec_env(env_factory(env_id, pipe, scenario), n_envs=n_envs, seed=seed)
 
 
+#: the training sampler's range (a ``RandomScenario`` field) of each parameter it draws per episode
+SAMPLED_RANGES = {"ms": "mass", "ps": "ps", "T": "T", "zdot_thr": "zdot_thr", "F_thr": "F_thr"}
+
+
+def with_plant_params(hp: dict[str, Any], params: dict[str, float]) -> dict[str, Any]:
+    """Hyperparameters ``hp`` training on a plant with ``params`` (a ``--params`` file, e.g. the
+    ``params.yaml`` of ``pma-gym identify``).
+
+    The training and evaluation envs take ``params`` as their base parameters (``env_kwargs``);
+    a parameter the training sampler draws per episode (mass, ps, T, zdot_thr, F_thr) has its
+    range pinned to the given value (the rest keep their domain randomisation); a residual agent's
+    nominal controller believes ``params`` (its own nominal values for the others).
+    """
+    hp = copy.deepcopy(hp)
+    kw = dict(hp.get("env_kwargs") or {})
+    kw["params"] = {**(kw.get("params") or {}), **params}
+    hp["env_kwargs"] = kw
+    scenario = dict(hp.get("scenario") or {})
+    for name, field in SAMPLED_RANGES.items():
+        if name in params:
+            scenario[field] = [float(params[name]), float(params[name])]
+    hp["scenario"] = scenario
+    if hp.get("residual"):
+        residual = dict(hp["residual"])
+        residual["nominal"] = {**(residual.get("nominal") or {}), **params}
+        hp["residual"] = residual
+    return hp
+
+
 def run_training(algo: str, env_id: str, out: str | Path, **options: Any) -> Path:
     """Train into ``out`` (``train_into``'s ``options``); ``out`` appears only once training and
     saving are done, replacing a previous training output there as a whole (``pma_gym.apps.output``).
@@ -103,12 +133,14 @@ def train_into(
     verbose: int = 0,
     max_wall_s: float | None = None,
     after_eval: Any = None,
+    params: dict[str, float] | None = None,
 ) -> Path:
     """Train ``algo`` on ``env_id`` with the YAML hyperparameters and save to the folder ``out``.
 
     ``max_wall_s`` stops the training early once that much wall time has passed (the budget then
     ends at ``timesteps_done`` in ``config.yml``). ``after_eval``: an SB3 callback run after each
     evaluation (its ``parent`` is the ``EvalCallback``; ``pma-gym sweep`` reports to Ray Tune there).
+    ``params``: the plant's parameters (``with_plant_params``; recorded in the hyperparameters).
     """
     import torch
     from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback, EvalCallback
@@ -123,6 +155,8 @@ def train_into(
     if timesteps is not None:
         over["n_timesteps"] = int(timesteps)
     hp = load_hyperparams(algo, env_id, over, residual=residual)
+    if params:
+        hp = with_plant_params(hp, params)
     pipe, algo_kw = split(hp)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)

@@ -111,8 +111,10 @@ class HeldPolicy:
         return self._a
 
 
-def build(config: BaselineConfig | str, scenario: Any) -> Any:
-    """A fresh policy of ``config`` for one run of ``scenario``."""
+def build(config: BaselineConfig | str, scenario: Any, base: Any = None) -> Any:
+    """A fresh policy of ``config`` for one run of ``scenario``; ``base`` (a ``PMAParams``, default
+    Table 4.1) is the plant's parameters outside the scenario's, which the nominal flatness
+    controller knows too."""
     from baselines import PID, FlatnessController
 
     c = parse(config) if isinstance(config, str) else config
@@ -123,7 +125,7 @@ def build(config: BaselineConfig | str, scenario: Any) -> Any:
         knowledge = c.base.split("-", 1)[1]
         kw = {"poles": c.poles} if c.poles is not None else {}
         if knowledge == "nominal":
-            kw["params"] = nominal_params(scenario)
+            kw["params"] = nominal_params(scenario, base)
         policy = FlatnessController(plant=scenario.plant, knowledge=knowledge,
                                     control_period=c.control_period, **kw)
     return policy if c.control_period is None else HeldPolicy(policy, c.control_period)

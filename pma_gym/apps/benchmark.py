@@ -11,6 +11,12 @@ the seed, run once per seed). The ``nominal`` flatness controller believes ``nom
 (the held-out set's design values, else the scenario's initial values); the PID's feed-forward
 keeps the parameters it was tuned at (``baselines.pid.NOMINAL``: 1.0 kg length, 0.75 kg joint).
 
+``--params F`` (a YAML of parameter overrides, e.g. the ``params.yaml`` of ``pma-gym identify``)
+replaces Table 4.1 as the base under every scenario: each scenario's own parameters still apply on
+top (the env warns where they override the file's), the oracle flatness controller reads the
+plant's parameters as always, and the nominal one believes the file's values plus its scenario's
+nominal ones (``nominal_params(scenario, base)``): a user's fitted model as its knowledge.
+
 Outputs in ``--out``: ``runs.csv`` (one row per run), ``summary.csv`` (mean, std, n per policy
 and scenario), ``benchmark.md`` (tables: policies as rows, scenarios grouped as columns, best
 per column in bold), ``trajectories_<scenario>.png`` and ``rms_by_scenario.png``.
@@ -31,6 +37,7 @@ import numpy as np
 from pma_gym.apps import baseline_specs
 from pma_gym.apps import stats as seed_report
 from pma_gym.apps.tables import write_csv
+from pma_gym.params import PMAParams
 from pma_gym.plants import PLANTS
 from pma_gym.scenarios import HELD_OUT
 
@@ -109,11 +116,11 @@ class PolicySpec:
     def applies_to(self, plant: str) -> bool:
         return self.plant is None or self.plant == plant
 
-    def build(self, scenario: Any) -> Any:
+    def build(self, scenario: Any, base: Any = None) -> Any:
         if self.plant is None:  # a baseline; the PID's feed-forward keeps its tuning point
             # (baselines.pid.NOMINAL): given the thesis-2..5 initial 1.5 kg it leaves the working
             # range within 0.08 s
-            return baseline_specs.build(self.spec, scenario)
+            return baseline_specs.build(self.spec, scenario, base)
         if self._agent is None:
             from train.agent import AgentPolicy
 
@@ -121,15 +128,18 @@ class PolicySpec:
         return self._agent
 
 
-def run_one(policy: Any, scenario: Any, seed: int) -> tuple[dict, Any]:
-    """Roll ``policy`` through ``scenario`` on the 1 ms grid; (metrics row, Trajectory)."""
+def run_one(policy: Any, scenario: Any, seed: int, params: dict | None = None) -> tuple[dict, Any]:
+    """Roll ``policy`` through ``scenario`` on the 1 ms grid; (metrics row, Trajectory).
+
+    ``params``: overrides of Table 4.1 under the scenario's own (the env's ``params``)."""
     import gymnasium as gym
 
     import pma_gym  # noqa: F401 - registers the env ids
     from pma_gym import metrics
     from pma_gym.rollout import rollout
 
-    env = gym.make(PLANTS[scenario.plant].env_id, scenario=scenario, dt=SIM_DT)
+    kw = {"params": dict(params)} if params else {}
+    env = gym.make(PLANTS[scenario.plant].env_id, scenario=scenario, dt=SIM_DT, **kw)
     try:
         traj = rollout(env, policy, seed=seed)
     finally:
@@ -148,16 +158,17 @@ def run_one(policy: Any, scenario: Any, seed: int) -> tuple[dict, Any]:
 _WORKER_SPECS: dict[tuple[str, str, bool], PolicySpec] = {}
 
 
-def _run_task(task: tuple[str, str, bool, str, int, bool]) -> tuple[dict, Any]:
-    """One run (in any process): (policy spec, which, trust pickle, scenario, seed, keep trajectory)
-    -> (row, traj)."""
-    spec_name, which, trust, name, seed, want = task
+def _run_task(task: tuple) -> tuple[dict, Any]:
+    """One run (in any process): (policy spec, which, trust pickle, scenario, seed, keep trajectory,
+    base parameter overrides as (name, value) pairs) -> (row, traj)."""
+    spec_name, which, trust, name, seed, want, base = task
+    params = dict(base)
     spec = _WORKER_SPECS.get((spec_name, which, trust))
     if spec is None:
         spec = _WORKER_SPECS[(spec_name, which, trust)] = PolicySpec(spec_name, which, trust)
     scenario = resolve(name, seed)
     t0 = time.perf_counter()
-    row, traj = run_one(spec.build(scenario), scenario, seed)
+    row, traj = run_one(spec.build(scenario, PMAParams().with_changes(**params)), scenario, seed, params)
     row.update(policy=spec.label, scenario=name, plant=scenario.plant, seed=seed,
                control_period=spec.control_period, wall_s=time.perf_counter() - t0)
     return row, (traj if want else None)
@@ -172,12 +183,14 @@ def run_benchmark(
     progress: bool = True,
     jobs: int = 1,
     trust_pickle: bool = False,
+    params: dict[str, float] | None = None,
 ) -> tuple[list[dict], dict[str, Any]]:
     """All runs: ([row per run], {policy label: Trajectory on scenario ``keep``, first seed}); with
     several ``keep`` scenarios: {scenario: {policy label: Trajectory}}.
 
     ``jobs > 1`` spreads the runs over that many processes; the rows come back in plan order, and
     every run is the same as in one process (each builds its policy and env from scratch).
+    ``params``: overrides of Table 4.1 under every scenario (module docstring, ``--params``).
     """
     from tqdm import tqdm
 
@@ -200,7 +213,8 @@ def run_benchmark(
             for seed in (seeds if seeded(name) else seeds[:1]):
                 plan.append((spec.spec, which, trust_pickle, name, int(seed), False))
     keeps = [keep] if isinstance(keep, str) else list(keep or [])
-    plan = [(*task[:5], task[3] in keeps and task[4] == int(seeds[0])) for task in plan]
+    base = tuple(sorted((params or {}).items()))
+    plan = [(*task[:5], task[3] in keeps and task[4] == int(seeds[0]), base) for task in plan]
     bar = tqdm(total=len(plan), desc="benchmark", unit="run", disable=not progress)
     results = []
     with bar:  # closed before an interruption's message is printed
@@ -469,6 +483,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--no-plots", action="store_true")
     p.add_argument("--jobs", type=int, default=1, help="worker processes (each run is independent)")
     p.add_argument("--no-progress", action="store_true")
+    p.add_argument("--params", default=None, metavar="FILE",
+                   help="YAML of the plant's parameters (e.g. `pma-gym identify`'s params.yaml) under every "
+                        "scenario; the nominal flatness controller believes them too")
     p.set_defaults(func=_run)
 
 
@@ -476,7 +493,9 @@ def _run(args: argparse.Namespace) -> int:
     import sys
 
     from pma_gym.apps.output import atomic_output_dir, check_output_dir, plural
+    from pma_gym.apps.paramfile import load_params
 
+    params = load_params(args.params)  # before any run
     scenarios = list(QUICK_SCENARIOS) if args.quick else args.scenarios
     seeds = args.seeds[:1] if args.quick else args.seeds
     names = scenario_names(scenarios)
@@ -496,7 +515,7 @@ def _run(args: argparse.Namespace) -> int:
     with atomic_output_dir(args.out, MARKER, OWNED) as out:
         t0 = time.perf_counter()
         rows, kept = run_benchmark(policies, names, seeds, args.which, keep, progress=not args.no_progress,
-                                   jobs=args.jobs, trust_pickle=args.trust_pickle)
+                                   jobs=args.jobs, trust_pickle=args.trust_pickle, params=params)
         wall = time.perf_counter() - t0
         write_csv(out / "runs.csv", rows, first=RUN_COLUMNS)
         write_summary(out / "summary.csv", rows)

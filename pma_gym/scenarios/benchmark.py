@@ -93,12 +93,17 @@ NOMINAL: dict[str, dict[str, float]] = {name: dict(JOINT_NOMINAL) for name in HE
 _MODEL_NAMES = ("ms", "ps", "T", "C", "K")
 
 
-def nominal_params(scenario: Scenario) -> PMAParams:
-    """What a ``nominal`` controller believes in ``scenario``: ``NOMINAL`` or the initial values."""
+def nominal_params(scenario: Scenario, base: PMAParams | None = None) -> PMAParams:
+    """What a ``nominal`` controller believes in ``scenario``: ``NOMINAL`` or the initial values.
+
+    ``base`` (default Table 4.1) is what it knows of the plant otherwise, e.g. the parameters
+    fitted by ``pma-gym identify`` (``pma-gym benchmark --params``).
+    """
+    base = base or PMAParams()
     if scenario.name in NOMINAL:
-        return PMAParams(**NOMINAL[scenario.name])
-    init = scenario.initial_params()
-    return PMAParams(**{k: getattr(init, k) for k in _MODEL_NAMES})
+        return base.with_changes(**NOMINAL[scenario.name])
+    init = scenario.initial_params(base)
+    return base.with_changes(**{k: getattr(init, k) for k in _MODEL_NAMES})
 
 
 __all__ = ["ATM", "HELD_OUT", "JOINT_NOMINAL", "NOMINAL", "Mismatch", "StickySteps", "nominal_params"]
