@@ -3,7 +3,7 @@
 Each seed draws a rig 20-40 % off Table 4.1 (``tests/test_sysid.py::synthetic``: 10 s of the
 default steps excitation, sensor noise p 200 Pa / 50 Pa steps, z 10 um / 5 um steps), fits
 c, chi, K, C, F_thr, zdot_thr and prints the errors ('*': the 95 % interval covers the truth,
-'(u)': reported unidentifiable), then a summary. About 30 s per seed on 2 shared cores.
+'(u)': reported unidentifiable), then a summary. About 40 s per seed on 2 shared cores.
 Run: ``python benchmarks/identify_recovery.py [FIRST_SEED] [LAST_SEED_EXCLUSIVE]`` (default 100 120).
 """
 
@@ -25,6 +25,7 @@ LIMITS = {"c": 0.02, "chi": 0.02, "K": 0.02, "C": 0.02, "F_thr": 0.10, "zdot_thr
 
 def main(first: int = 100, last: int = 120) -> None:
     rows = []
+    start = time.perf_counter()
     for seed in range(first, last):
         t0 = time.perf_counter()
         true, rec = synthetic(seed)
@@ -38,11 +39,20 @@ def main(first: int = 100, last: int = 120) -> None:
             text.append(f"{n} {100 * row[n][0]:+.2f}%{'*' if cov else ' '}{'' if e.identifiable else '(u)'}")
         rows.append(row)
         print(" ".join(text), flush=True)
+    print(f"{len(rows)} seeds in {time.perf_counter() - start:.0f} s")
+    hits = 0
     for n in NAMES:
         err = np.array([abs(r[n][0]) for r in rows])
+        covered = sum(r[n][1] for r in rows)
+        missed = sum(r[n][2] and not r[n][1] for r in rows)
+        hits += covered if n != "zdot_thr" else 0
         print(f"{n}: within {100 * LIMITS[n]:g} % in {int(np.sum(err < LIMITS[n]))}/{len(rows)}, "
-              f"max {100 * err.max():.2f} %, interval covers {sum(r[n][1] for r in rows)}/{len(rows)}, "
-              f"identifiable {sum(r[n][2] for r in rows)}/{len(rows)}")
+              f"max {100 * err.max():.2f} %, interval covers {covered}/{len(rows)}, "
+              f"identifiable {sum(r[n][2] for r in rows)}/{len(rows)}, "
+              f"identifiable but missed {missed}/{len(rows)}")
+    both = sum(all(abs(r[n][0]) < LIMITS[n] for n in ("c", "chi", "K", "C", "F_thr")) for r in rows)
+    print(f"c, chi, K, C within 2 % and F_thr within 10 % on {both}/{len(rows)} seeds; "
+          f"intervals of c, chi, K, C, F_thr cover the truth in {hits}/{5 * len(rows)}")
 
 
 if __name__ == "__main__":

@@ -19,15 +19,18 @@ Method (why multiple shooting, not smoothing):
   (the data of a rig, and of the envs, have sharp stick phases), and bias the thresholds.
 * Continuation: windows of 0.03, 0.06, then ``window`` (default 0.1) s. The shortest give a
   nearly convex cost from 20-40 % off; the last one the precision.
+* Outlier windows: at the start of the last stage, a window whose cost (start state fitted)
+  exceeds 10 times the median window's is left out (``_Problem.flag_outliers``): a start-state
+  fit caught in a wrong branch of the unstable, switching plant, which would otherwise weigh as
+  much as hundreds of good windows.
 * The Karnopp thresholds act through discrete stick decisions, so the cost is a staircase in
-  them: before every stage each is moved to the best of a grid; at the end its value and 95 %
-  interval come from a profile of the cost (start states refitted at every grid point, all in
-  the same batches: the factors within 3.84 residual variances of the best), first over
-  x1/max_spread ... x max_spread, then +-8 % about the best. A profile flat over the whole
-  coarse grid marks it unidentifiable (never exercised). The velocity threshold is kept only if
-  x1/max_spread and x max_spread both raise the cost by 3.84 residual variances; on the
-  recordings tried the data bound it mostly from below (a lower threshold misses stick entries
-  the data show, a higher one changes little), so it is often reported as unidentifiable.
+  them: before every stage each is moved to the best of a grid; after the smooth fit its value
+  is the best point of its linearised profile (``_linearised_profile``: start states refitted at
+  every grid point, all in the same batches, and the other parameters moved by one Gauss-Newton
+  step, so that they may make up for the threshold as a refit would), first over
+  x1/max_spread ... x max_spread, then +-8 % about the best; the others are then refitted at
+  the thresholds' values. A profile flat over the whole coarse grid marks the threshold as never
+  exercised (unidentifiable).
 
 Parameters are fitted as log-ratios to their nominal values (all unknowns of order one, and
 positive by construction). ``scipy.optimize.least_squares`` gets ``jac=`` a callable that builds
@@ -36,10 +39,32 @@ in log, 5 % for F_thr; and each start-state component of all windows up and down
 window w's start state moves only window w's residuals, which gives the projection of the
 variable-projection Jacobian) runs as plants of one batch.
 
-Approximate 95 % intervals of the other parameters: the covariance s^2 (J^T J)^-1 of the
-log-ratios, s^2 the residual variance, J with every window's start-state directions projected
-out. A parameter whose reduced Jacobian column vanishes, or whose interval spans more than a
-factor ``max_spread``, is reported as unidentifiable instead of with a number.
+Approximate 95 % intervals. The cost is no smooth likelihood: the stick decisions inside the
+windows flip with tiny parameter changes (a 0.025 % change of K moves the cost by hundreds of
+residual variances), so s^2 (J^T J)^-1 alone, conditioned on the thresholds, is too narrow. Each
+interval combines three standard deviations, in log-ratio:
+
+1. noise: the larger of s^2 (J^T J)^-1 (J the reduced Jacobian, start-state directions of
+   every window projected out) and a bootstrap over windows (``_window_bootstrap``): windows
+   drawn with replacement, each replicate's thresholds the best points of its linearised
+   profile and the others moved by the Gauss-Newton step of its weighted gradient at those
+   thresholds. For the smooth parameters this is the cluster-robust (sandwich) covariance over
+   windows, (J^T J)^-1 (sum_w J_w^T r_w r_w^T J_w) (J^T J)^-1, with the thresholds' own
+   uncertainty carried into the others through the replicates;
+2. window phase, for the smooth parameters: the fit repeated on windows shifted by a third and
+   two thirds of a window (``_phase_refit``: thresholds re-picked there, the others refitted),
+   the rms of the two changes, added in quadrature (same data, other stick decisions inside
+   the windows: the staircase part of the error, which the noise model and the linearised
+   bootstrap do not see);
+3. for a threshold, no phase term (its information is a few windows' stick decisions, which the
+   bootstrap over windows redraws itself; on the 20 seeds of ``benchmarks/identify_recovery.py``
+   the phase term only turned well-estimated force thresholds unidentifiable), but an interval
+   of at least the profile interval (grid points within 3.84 residual variances) and the
+   bootstrap's 2.5 ... 97.5 % range.
+ A parameter whose reduced Jacobian column
+vanishes, or whose 95 % interval spans more than a factor ``max_spread`` (default 1.5: high/low),
+or a threshold whose interval reaches the ends of its grid (x1/max_spread ... x max_spread), is
+reported as unidentifiable instead of with a number.
 """
 
 from __future__ import annotations
@@ -129,17 +154,19 @@ class _Problem:
     """Residuals and the batched Jacobian of the multiple-shooting fit of one recording."""
 
     def __init__(self, rec: Recording, names: list[str], nominal: PMAParams, window: float,
-                 sigma: tuple[float, float], backend: str, friction: str) -> None:
+                 sigma: tuple[float, float], backend: str, friction: str, offset: int = 0,
+                 keep: np.ndarray | None = None) -> None:
         dt = rec.dt
         self.rec, self.names, self.nominal = rec, names, nominal
         self.backend, self.friction = backend, friction
         self.dt = dt
         self.w = max(2, int(round(window / dt)))
         n = len(rec.t)
-        self.starts = np.arange(0, n - self.w, self.w)
+        self.starts = np.arange(offset, n - self.w, self.w)
         if len(self.starts) == 0:
             raise ValueError(f"the recording ({n} samples) is shorter than one window of {self.w} samples")
         self.nw = len(self.starts)
+        self.keep = np.ones(self.nw, dtype=bool) if keep is None else np.asarray(keep, dtype=bool)
         idx = self.starts[None, :] + np.arange(self.w + 1)[:, None]  # (W+1, nw)
         self.p_meas, self.z_meas = rec.p[idx], rec.z[idx]
         self.u = rec.u[idx[:-1]]
@@ -178,7 +205,28 @@ class _Problem:
         pm, zm = np.tile(self.p_meas, (1, k)), np.tile(self.z_meas, (1, k))
         with np.errstate(invalid="ignore", over="ignore"):
             r = np.stack([(sim[0] - pm) / self.sigma[0], (sim[1] - zm) / self.sigma[1]])
-        return np.clip(np.nan_to_num(r, nan=1e4, posinf=1e4, neginf=-1e4), -1e4, 1e4)
+        r = np.clip(np.nan_to_num(r, nan=1e4, posinf=1e4, neginf=-1e4), -1e4, 1e4)
+        return r * np.tile(self.keep, k)  # an outlier window (flag_outliers) counts for nothing
+
+    def flag_outliers(self, theta: np.ndarray, factor: float = 10.0) -> np.ndarray:
+        """Leave out the windows the model cannot follow at ``theta``: those whose cost, start
+        state fitted, exceeds ``factor`` times the median window's (a start-state fit stuck in
+        a wrong branch of the unstable, switching plant; one such window weighs as much as
+        hundreds of good ones). Sets and returns ``keep``."""
+        self.keep = np.ones(self.nw, dtype=bool)
+        self._cache = {}
+        a, r = self._state_steps(self.params_of(theta), self.a_best, 12)
+        cost = np.sum(r * r, axis=(0, 1))
+        self.keep = cost <= factor * float(np.median(cost))
+        self.a_best, self.best_cost, self._cache = a, math.inf, {}
+        return self.keep
+
+    @property
+    def dof(self) -> int:
+        """Residual degrees of freedom: the kept windows' samples less their start states and the
+        parameters."""
+        m = int(self.keep.sum())
+        return max(2 * (self.w + 1) * m - 3 * m - self.n, 1)
 
     def simulate(self, param_sets: list[PMAParams], x0s: list[np.ndarray]) -> np.ndarray:
         """One batch: set j on every window from start states x0s[j]; (2, W+1, nw * len(sets))."""
@@ -255,11 +303,13 @@ class _Problem:
             self._cache = {key: (a, r.ravel())}
         return self._cache[key][1]
 
-    def jac(self, theta: np.ndarray) -> np.ndarray:
-        """The reduced Jacobian from ONE batched simulation of the 1 + 2*(n_params + 3) sets.
+    def jac_windows(self, theta: np.ndarray) -> np.ndarray:
+        """The reduced Jacobian per window, (nw, 2 (W+1), n), from ONE batched simulation of the
+        1 + 2*(n_params + 3) sets.
 
         Columns: d residual / d theta_j (central differences), with each window's start-state
-        directions projected out (Kaufman's variable-projection Jacobian).
+        directions projected out (Kaufman's variable-projection Jacobian). Row order within a
+        window: p then z, each over the window's W+1 samples.
         """
         self.fun(theta)
         a = self._cache[theta.tobytes()][0]
@@ -290,32 +340,148 @@ class _Problem:
         u, s, _ = np.linalg.svd(jn, full_matrices=False)
         keep = s > 1e-9 * np.maximum(s.max(axis=1, keepdims=True), 1e-300)
         q = u * keep[:, None, :]
-        jt = jt - q @ (q.transpose(0, 2, 1) @ jt)
-        # back to the residual order (2, W+1, nw) of fun
+        return jt - q @ (q.transpose(0, 2, 1) @ jt)
+
+    def jac(self, theta: np.ndarray) -> np.ndarray:
+        """``jac_windows`` in the residual order (2, W+1, nw) of ``fun``: (2 (W+1) nw, n)."""
+        jt = self.jac_windows(theta)
         return jt.reshape(self.nw, 2, self.w + 1, self.n).transpose(1, 2, 0, 3).reshape(-1, self.n)
 
+    def residual_windows(self, theta: np.ndarray) -> np.ndarray:
+        """The residuals of ``fun`` per window, (nw, 2 (W+1)), in ``jac_windows``' row order."""
+        return self.fun(theta).reshape(2, self.w + 1, self.nw).transpose(2, 0, 1).reshape(self.nw, -1)
 
-def _threshold_costs(rec: Recording, name: str, base: PMAParams, factors: np.ndarray, window: float,
-                     sigma: tuple[float, float], backend: str, friction: str,
-                     states: np.ndarray | None, refit: bool) -> tuple[np.ndarray, np.ndarray]:
-    """Profile of the cost in threshold ``name``: ``base`` with it times each factor (one batch).
 
-    The start states are fitted at ``base`` and then held (``refit`` false: a quick scan, biased
-    towards ``base``) or refitted for every factor (all factors in the same batches).
-    Returns the costs and the start states of the best factor.
+def _threshold_scan(rec: Recording, name: str, base: PMAParams, factors: np.ndarray, window: float,
+                    sigma: tuple[float, float], backend: str, friction: str,
+                    states: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
+    """A quick scan of the cost in threshold ``name``: ``base`` with it times each factor (one batch).
+
+    The start states are fitted at ``base`` and then held (biased towards ``base``; the stages'
+    rescans). Returns the costs and those start states.
     """
     prob = _Problem(rec, [name], base, window, sigma, backend, friction)
-    a0 = states if states is not None and states.size == 3 * prob.nw else np.zeros(3 * prob.nw)
+    prob.a_best = states if states is not None and states.size == 3 * prob.nw else np.zeros(3 * prob.nw)
     sets = [base.with_changes(**{name: float(getattr(base, name)) * f}) for f in factors]
-    if refit:
-        best_a, best_r = prob.state_steps_many(sets, np.tile(a0, (len(sets), 1)), 3)
-        cost = np.sum(best_r ** 2, axis=(0, 1, 3))
-        return cost, best_a[int(np.argmin(cost))]
-    prob.a_best = a0
     prob.fun(np.zeros(1))
     a = prob._cache[np.zeros(1).tobytes()][0]
     r = prob._residuals(prob.simulate(sets, [prob._states(a)] * len(sets)))
     return np.sum(r.reshape(2, prob.w + 1, len(sets), prob.nw) ** 2, axis=(0, 1, 3)), a
+
+
+def _profile_windows(rec: Recording, name: str, base: PMAParams, factors: np.ndarray, window: float,
+                     sigma: tuple[float, float], backend: str, friction: str,
+                     states: np.ndarray | None, offset: int = 0,
+                     keep: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Profile of threshold ``name`` per window: ``base`` with it times each factor, the start
+    states refitted for every factor (all factors in the same batches).
+
+    Returns the residuals (K, nw, 2 (W+1)) and the start states of each factor (K, 3 nw).
+    """
+    prob = _Problem(rec, [name], base, window, sigma, backend, friction, offset, keep)
+    a0 = states if states is not None and states.size == 3 * prob.nw else np.zeros(3 * prob.nw)
+    sets = [base.with_changes(**{name: float(getattr(base, name)) * f}) for f in factors]
+    best_a, best_r = prob.state_steps_many(sets, np.tile(a0, (len(sets), 1)), 3)
+    return best_r.transpose(2, 3, 0, 1).reshape(len(sets), prob.nw, -1), best_a
+
+
+def _reduce(r: np.ndarray, jw: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
+    """Per-window costs (K, nw) and gradients J_w^T r (K, nw, n) of profile residuals r (K, nw, M),
+    J_w (nw, M, n) the other parameters' reduced Jacobian of each window (None: no others)."""
+    c = np.sum(r * r, axis=2)
+    if jw is None:
+        return c, np.zeros(c.shape + (0,))
+    return c, np.einsum("wmn,kwm->kwn", jw, r)
+
+
+def _hessians(jw: np.ndarray | None, nw: int) -> np.ndarray:
+    """Gauss-Newton matrices J_w^T J_w of each window, (nw, n, n)."""
+    return np.zeros((nw, 0, 0)) if jw is None else np.einsum("wmn,wmk->wnk", jw, jw)
+
+
+def _linearised_profile(c: np.ndarray, g: np.ndarray, hw: np.ndarray, weights: np.ndarray) -> np.ndarray:
+    """Cost of each grid point with the windows weighted (B, nw) and the other parameters moved by
+    one Gauss-Newton step: sum_w m_w c_w - G^T H^-1 G, G = sum_w m_w g_w, H = sum_w m_w H_w. (B, K)."""
+    cb = weights @ c.T
+    if g.shape[2] == 0:
+        return cb
+    gb = np.einsum("bw,kwn->bkn", weights, g)
+    h = np.einsum("bw,wnl->bnl", weights, hw)
+    return cb - np.einsum("bkn,bkn->bk", gb, np.linalg.solve(h[:, None], gb[..., None])[..., 0])
+
+
+def _profile_cost(r: np.ndarray, jw: np.ndarray | None) -> np.ndarray:
+    """The data's linearised profile (every window weighted 1) of residuals r (K, nw, M)."""
+    return _linearised_profile(*_reduce(r, jw), _hessians(jw, r.shape[1]), np.ones((1, r.shape[1])))[0]
+
+
+def _window_bootstrap(profiles: dict[str, tuple[np.ndarray, np.ndarray]], centre: int, hw: np.ndarray,
+                      g0: np.ndarray, weights: np.ndarray) -> tuple[dict, dict, np.ndarray]:
+    """Bootstrap over windows of the linearised fit.
+
+    Each replicate b weights the windows by ``weights[b]`` (multinomial counts; row 0 all ones is
+    the data themselves). Per threshold it takes the grid point of least linearised profile cost;
+    the other parameters move by the Gauss-Newton step -H_b^-1 G_b of their weighted gradient at
+    the thresholds picked (threshold effects added: G_b = G_b(estimate) + sum_T [G_b(T picked) -
+    G_b(T at the estimate, grid index ``centre``)]). Returns the picked grid indices and the data's
+    linearised profile of each threshold, and the steps (B, n) of the others in log-ratio.
+    """
+    total = weights @ g0
+    h = np.einsum("bw,wnl->bnl", weights, hw)
+    picks, costs = {}, {}
+    rows = np.arange(weights.shape[0])
+    for name, (c, g) in profiles.items():
+        prof = _linearised_profile(c, g, hw, weights)
+        pick = np.argmin(prof, axis=1)
+        picks[name], costs[name] = pick, prof[0]
+        if g.shape[2]:
+            gb = np.einsum("bw,kwn->bkn", weights, g)
+            total = total + gb[rows, pick] - gb[:, centre]
+    delta = -np.linalg.solve(h, total[..., None])[..., 0] if g0.shape[1] else np.zeros((len(rows), 0))
+    return picks, costs, delta
+
+
+def _phase_refit(rec: Recording, rest: list[str], thresholds: list[str], current: PMAParams,
+                 nominal: PMAParams, window: float, sigma: tuple[float, float], backend: str, friction: str,
+                 offset: int, logs: np.ndarray, max_nfev: int) -> dict[str, float]:
+    """The fit once more on windows shifted by ``offset`` samples, from the estimate ``current``:
+    each threshold of ``thresholds`` at the best point of its linearised profile on the grid
+    ``current`` x exp(``logs``), then ``rest`` refitted. Returns name -> log(new / estimate).
+
+    The same data on other window boundaries: what changes is which stick decisions fall inside
+    a window (the staircase of the cost), not the noise; the spread of these refits measures the
+    part of the estimator's error the noise model does not.
+    """
+    fixed = {n: float(getattr(current, n)) for n in thresholds}
+    out: dict[str, float] = {}
+    jw = sol_x = prob = None
+    if rest:
+        prob = _Problem(rec, rest, nominal.with_changes(**fixed), window, sigma, backend, friction, offset)
+        sol_x = np.log(np.array([float(getattr(current, k)) for k in rest]) / prob.nom)
+        prob.a_best = prob._state_steps(current, np.zeros(3 * prob.nw), 12)[0]
+        keep = prob.flag_outliers(sol_x)
+        prob.inner_iters = 8
+        jw = prob.jac_windows(sol_x)
+    else:
+        keep = None
+    states = prob._cache[sol_x.tobytes()][0] if prob is not None else None
+    for name in thresholds:
+        r, a_all = _profile_windows(rec, name, current, np.exp(logs), window, sigma, backend, friction,
+                                    states, offset, keep)
+        best = int(np.argmin(_profile_cost(r, jw)))
+        out[name] = float(logs[best])
+        fixed[name] = float(getattr(current, name) * math.exp(logs[best]))
+        states = a_all[best]
+    if rest:
+        refit = _Problem(rec, rest, nominal.with_changes(**fixed), window, sigma, backend, friction, offset,
+                         keep)
+        refit.inner_iters, refit.a_best = 8, states
+        bound = np.full(len(rest), math.log(20.0))
+        sol = scipy.optimize.least_squares(refit.fun, sol_x, jac=refit.jac, bounds=(-bound, bound),
+                                           method="trf", x_scale=1.0, max_nfev=max_nfev, xtol=1e-8,
+                                           ftol=1e-10)
+        out.update({n: float(sol.x[j] - sol_x[j]) for j, n in enumerate(rest)})
+    return out
 
 
 def _stages(window: float) -> list[float]:
@@ -326,7 +492,7 @@ def _stages(window: float) -> list[float]:
 def fit(rec: Recording, names: list[str] | tuple[str, ...], nominal: PMAParams | None = None,
         initial: PMAParams | None = None, window: float = 0.1, sigma: tuple[float, float] | None = None,
         friction: str = "karnopp", backend: str = "auto", max_spread: float = 1.5,
-        max_nfev: int = 60) -> FitResult:
+        max_nfev: int = 60, n_boot: int = 1000, phases: bool = True) -> FitResult:
     """Fit the parameters ``names`` to a recording by multiple shooting (module docstring).
 
     Args:
@@ -355,6 +521,7 @@ def fit(rec: Recording, names: list[str] | tuple[str, ...], nominal: PMAParams |
     # the force threshold is fitted with the rest (breakaways move the length by tens of micrometres)
     # and rescanned on a grid; the velocity threshold only by the grid (module docstring)
     smooth = [n for n in names if n != "zdot_thr"]
+    keep = None  # windows left out as outliers (flag_outliers), fixed at the start of the last stage
     thresholds = [n for n in names if n in THRESHOLDS]
     current, states = start, None
     coarse = np.exp(np.linspace(math.log(0.5), math.log(2.0), 25))
@@ -364,8 +531,7 @@ def fit(rec: Recording, names: list[str] | tuple[str, ...], nominal: PMAParams |
         # thresholds: the best of a grid (their cost is a staircase: a gradient step stalls on a stair)
         for name in thresholds:
             grid = coarse if w == _stages(window)[0] else coarse ** 0.25
-            cost, states = _threshold_costs(rec, name, current, grid, w, sigma, backend, friction, states,
-                                            refit=False)
+            cost, states = _threshold_scan(rec, name, current, grid, w, sigma, backend, friction, states)
             factor = grid[int(np.argmin(cost))]
             current = current.with_changes(**{name: float(getattr(current, name)) * factor})
         if smooth:
@@ -375,6 +541,8 @@ def fit(rec: Recording, names: list[str] | tuple[str, ...], nominal: PMAParams |
             if states is not None and states.size == 3 * prob.nw:
                 prob.a_best = states
             theta = np.log(np.array([float(getattr(current, k)) for k in smooth]) / prob.nom)
+            if w == window:
+                keep = prob.flag_outliers(theta)
             sol = scipy.optimize.least_squares(prob.fun, theta, jac=prob.jac, bounds=(-bound, bound),
                                                method="trf", x_scale=1.0, max_nfev=max_nfev, xtol=1e-8,
                                                ftol=1e-10)
@@ -387,44 +555,36 @@ def fit(rec: Recording, names: list[str] | tuple[str, ...], nominal: PMAParams |
         if not smooth:
             return 1.0
         r = prob._cache[sol.x.tobytes()][1]
-        return float(r @ r) / max(r.size - prob.n - 3 * prob.nw, 1)
+        return float(r @ r) / prob.dof
+
+    rest = [n for n in smooth if n not in THRESHOLDS]
+
+    def rest_jacobian() -> np.ndarray | None:  # the reduced Jacobian of the rest, per window
+        if not rest:
+            return None
+        return prob.jac_windows(sol.x)[:, :, [prob.names.index(n) for n in rest]]
 
     s2 = residual_variance()
+    jw = rest_jacobian()
+    # threshold values: the linearised profile (states refitted, the rest moved by a Gauss-Newton
+    # step) on a coarse grid (x1/max_spread ... x max_spread), then a fine one (+-8 %) about its best
+    flat = set()
+    wide = np.exp(np.linspace(-math.log(max_spread), math.log(max_spread), 41))
     for name in thresholds:
-        if name == "zdot_thr":  # likelihood-ratio test at x1/max_spread and x max_spread, states refitted
-            factors = np.array([1.0, 1.0 / max_spread, max_spread])
-            cost, _ = _threshold_costs(rec, name, current, factors, window, sigma, backend, friction, states,
-                                       refit=True)
-            rise = (cost[1] - cost[0], cost[2] - cost[0])
-            if min(rise) < 3.84 * s2:  # the data must rule out both sides
-                estimates[name] = Estimate(
-                    name, float(getattr(current, name)), math.nan, math.nan, False,
-                    f"x1/{max_spread:g} and x{max_spread:g} change the cost by "
-                    f"{rise[0]:.3g} / {rise[1]:.3g}; "
-                    f"both must exceed 3.84 residual variances ({3.84 * s2:.3g})")
-                continue
-        # profile interval: the factors whose cost lies within 3.84 residual variances of the best,
-        # on a coarse grid (x1/max_spread ... x max_spread), then a fine one (+-8 %) about its best
-        ok, value, lo, hi = True, float(getattr(current, name)), 1.0, 1.0
-        wide = np.exp(np.linspace(-math.log(max_spread), math.log(max_spread), 41))
         for coarse_pass, grid in ((True, wide), (False, np.exp(np.linspace(-0.08, 0.08, 33)))):
-            cost, states = _threshold_costs(rec, name, current, grid, window, sigma, backend, friction,
-                                            states, refit=True)
+            r, a_all = _profile_windows(rec, name, current, grid, window, sigma, backend, friction, states,
+                                        keep=keep)
+            cost = _profile_cost(r, jw)
             best = int(np.argmin(cost))
-            value = float(getattr(current, name) * grid[best])
-            current = current.with_changes(**{name: value})
-            inside = np.flatnonzero(cost <= cost[best] + 3.84 * s2)
-            lo, hi = grid[inside[0]] / grid[best], grid[inside[-1]] / grid[best]
-            if inside[0] == 0 and inside[-1] == len(grid) - 1:
-                ok = not coarse_pass  # flat over the whole coarse grid: not identifiable
+            states = a_all[best]
+            current = current.with_changes(**{name: float(getattr(current, name) * grid[best])})
+            if coarse_pass and cost[0] <= cost[best] + 3.84 * s2 and cost[-1] <= cost[best] + 3.84 * s2:
+                flat.add(name)  # flat over the whole coarse grid: never exercised
                 break
-        note = "" if ok else (f"the cost changes by less than 3.84 residual variances over x{max_spread:g} "
-                              "either way (never exercised by this recording)")
-        estimates[name] = Estimate(name, value, value * lo, value * hi, ok, note)
-    rest = [n for n in smooth if n not in THRESHOLDS]
     if rest and thresholds:  # the rest once more, at the thresholds' final (profile) values
         fixed = {n: float(getattr(current, n)) for n in thresholds}
-        final = _Problem(rec, rest, nominal.with_changes(**fixed), window, sigma, backend, friction)
+        final = _Problem(rec, rest, nominal.with_changes(**fixed), window, sigma, backend, friction,
+                         keep=keep)
         final.inner_iters, final.a_best = 8, states
         final.sim_seconds, final.plant_steps = prob.sim_seconds, prob.plant_steps
         theta = np.log(np.array([float(getattr(current, k)) for k in rest]) / final.nom)
@@ -438,21 +598,67 @@ def fit(rec: Recording, names: list[str] | tuple[str, ...], nominal: PMAParams |
         current = prob.params_of(sol.x).with_changes(**{n: float(getattr(current, n)) for n in thresholds})
         states = prob._cache[sol.x.tobytes()][0]
         s2 = residual_variance()
-    if smooth:
-        free = [n for n in prob.names if n not in estimates]
-        jac = prob.jac(sol.x)[:, [prob.names.index(n) for n in free]]
+        jw = rest_jacobian()
+    # intervals: a bootstrap over windows of the linearised fit (module docstring)
+    nw = prob.nw if prob is not None else _Problem(rec, names, nominal, window, sigma, backend, friction).nw
+    n_rest = len(rest)
+    if jw is not None:
+        hw = _hessians(jw, nw)
+        g0 = np.einsum("wmn,wm->wn", jw, prob.residual_windows(sol.x))
+    else:
+        hw, g0 = np.zeros((nw, 0, 0)), np.zeros((nw, 0))
+    logs = np.concatenate([np.linspace(-math.log(max_spread), -0.1, 9), np.linspace(-0.08, 0.08, 17),
+                           np.linspace(0.1, math.log(max_spread), 9)])
+    centre = 16
+    profiles = {}
+    for name in thresholds:
+        if name not in flat:
+            r, _ = _profile_windows(rec, name, current, np.exp(logs), window, sigma, backend, friction,
+                                    states, keep=keep)
+            profiles[name] = _reduce(r, jw)
+    rng = np.random.default_rng(0)
+    weights = np.vstack([np.ones(nw), rng.multinomial(nw, np.full(nw, 1.0 / nw), size=n_boot)]).astype(float)
+    picks, costs, delta = _window_bootstrap(profiles, centre, hw, g0, weights)
+    # window phase: the fit on windows shifted by a third and two thirds of a window
+    live = [n for n in thresholds if n not in flat]
+    shifts = [_phase_refit(rec, rest, live, current, nominal, window, sigma, backend, friction,
+                           int(round(k * prob.w / 3)) if prob is not None else 0, logs, max_nfev)
+              for k in (1, 2)] if phases else []
+    phase_sd = {n: math.sqrt(float(np.mean([d[n] ** 2 for d in shifts]))) if shifts else 0.0
+                for n in rest + live}
+    for name in thresholds:
+        value = float(getattr(current, name))
+        if name in flat:
+            estimates[name] = Estimate(
+                name, value, math.nan, math.nan, False, "the cost changes by less than 3.84 residual "
+                f"variances over x{max_spread:g} either way (never exercised by this recording)")
+            continue
+        cost, boot = costs[name], logs[picks[name][1:]]
+        inside = np.flatnonzero(cost <= cost.min() + 3.84 * s2)
+        sd = float(np.std(boot))  # no phase term: the bootstrap already redraws the deciding windows
+        lo = min(logs[inside[0]], float(np.percentile(boot, 2.5)), -Z95 * sd, -0.005)
+        hi = max(logs[inside[-1]], float(np.percentile(boot, 97.5)), Z95 * sd, 0.005)
+        ok = lo > logs[0] and hi < logs[-1] and hi - lo <= math.log(max_spread)
+        note = "" if ok else ("the 95 % interval (profile, window bootstrap and phase), "
+                              f"x{math.exp(lo):.3g} ... x{math.exp(hi):.3g} of the estimate, spans more than "
+                              f"a factor {max_spread:g}: the data do not determine it")
+        estimates[name] = Estimate(name, value, value * math.exp(lo), value * math.exp(hi), ok, note)
+    if jw is not None:
+        jac = jw.reshape(-1, n_rest)
         evals, evecs = np.linalg.eigh(jac.T @ jac)
         tol = 1e-10 * max(float(evals.max()), 1e-300)
         cov = s2 * (evecs[:, evals > tol] / evals[evals > tol]) @ evecs[:, evals > tol].T
         null = evecs[:, evals <= tol]
-        for j, name in enumerate(free):
+        boot_sd = np.std(delta[1:], axis=0)
+        for j, name in enumerate(rest):
             value = float(getattr(current, name))
-            std = math.sqrt(max(cov[j, j], 0.0))
+            boot = float(boot_sd[j]) if np.isfinite(boot_sd[j]) else math.inf
+            std = math.hypot(max(math.sqrt(max(cov[j, j], 0.0)), boot), phase_sd[name])
             weak = null.size and float(np.max(np.abs(null[j]))) > 0.1
             half = Z95 * std
-            ok = not weak and std > 0 and half <= math.log(max_spread)
+            ok = not weak and 0 < std and 2 * half <= math.log(max_spread)
             note = "" if ok else ("the data do not move the fit (singular Jacobian)" if weak or std == 0 else
-                                  f"95 % interval wider than x{max_spread:g} either way")
+                                  f"the 95 % interval spans more than a factor {max_spread:g}")
             estimates[name] = Estimate(name, value, value * math.exp(-half), value * math.exp(half), ok, note)
     else:
         evals = np.zeros(0)
@@ -472,5 +678,11 @@ def fit(rec: Recording, names: list[str] | tuple[str, ...], nominal: PMAParams |
         nfev=nfev,
         seconds_simulating=prob.sim_seconds, plant_steps=prob.plant_steps,
         info={"window_samples": prob.w, "residual_variance": s2, "states": a_opt,
+              "bootstrap_replicates": n_boot,
+              "bootstrap_step": dict(zip(rest, map(float, delta[0]), strict=True)),
+              "profiles": {n: (logs, costs[n], logs[picks[n]]) for n in costs},
+              "phase_shifts": shifts, "phase_sd": phase_sd,
+              "outlier_windows": [] if keep is None else [int(i) for i in np.flatnonzero(~keep)],
+              "boot_sd": dict(zip(rest, map(float, np.std(delta[1:], axis=0)), strict=True)),
               "status": sol.message if sol is not None else "thresholds only"},
     )
