@@ -14,9 +14,10 @@ import gymnasium as gym
 import numpy as np
 
 import pma_gym  # noqa: F401  (registers the envs)
+from pma_gym.model.sensors import Sensors
 from pma_gym.params import PMAParams
 from pma_gym.sysid.data import check_recording
-from pma_gym.sysid.excitation import add_sensor_noise, excitation, record
+from pma_gym.sysid.excitation import excitation, read_sensors, record
 from pma_gym.sysid.fit import _Problem, fit, noise_std
 
 NAMES = ["c", "chi", "K", "C", "F_thr", "zdot_thr"]
@@ -27,8 +28,8 @@ def main() -> None:
     true = nominal.with_changes(c=1.3e-7, chi=1.0, K=52.0, C=14.0, F_thr=0.35)
     rng = np.random.default_rng(0)
     cols = record("length", excitation("steps", 0.8, 10.0, 1e-3, 0), true, 1e-3)
-    cols["p"] = add_sensor_noise(cols["p"], 200.0, 50.0, rng)
-    cols["z"] = add_sensor_noise(cols["z"], 1e-5, 5e-6, rng)
+    cols = read_sensors(cols, Sensors(pressure_noise=200.0, pressure_resolution=50.0, length_noise=1e-5,
+                                      length_resolution=5e-6), rng)
     rec = check_recording("length", cols, nominal, 5.0, len(NAMES))
     t0 = time.perf_counter()
     res = fit(rec, NAMES, nominal)

@@ -2,31 +2,36 @@
 
 from __future__ import annotations
 
+import json
 import os
 
 import numpy as np
 import pytest
 
+from pma_gym.model.sensors import Sensors
 from pma_gym.params import PMAParams
 from pma_gym.sysid.data import check_recording
-from pma_gym.sysid.excitation import add_sensor_noise, excitation, record
+from pma_gym.sysid.excitation import excitation, read_sensors, record
 from pma_gym.sysid.fit import fit
 
 NAMES = ["c", "chi", "K", "C", "F_thr", "zdot_thr"]
 NOMINAL = PMAParams()
 
 
-def synthetic(seed: int):
-    """10 s of the default excitation on a rig 20-40 % off Table 4.1, with sensor noise
-    (pressure 200 Pa std, 50 Pa steps; length 10 um std, 5 um steps)."""
+def synthetic(seed: int, plant: str = "length", names: list[str] = NAMES):
+    """10 s of the default excitation on a rig with ``names`` 20-40 % off Table 4.1, read by
+    sensors with noise and ADC steps (pressure 200 Pa std, 50 Pa steps; length 10 um std, 5 um
+    steps, or for the joint angle 0.2 mrad std, 0.1 mrad steps)."""
     rng = np.random.default_rng(seed)
-    signs, mags = rng.choice([-1.0, 1.0], len(NAMES)), rng.uniform(0.2, 0.4, len(NAMES))
-    true = NOMINAL.with_changes(**{n: getattr(NOMINAL, n) * (1 + s * m) for n, s, m in zip(NAMES, signs, mags,
+    signs, mags = rng.choice([-1.0, 1.0], len(names)), rng.uniform(0.2, 0.4, len(names))
+    true = NOMINAL.with_changes(**{n: getattr(NOMINAL, n) * (1 + s * m) for n, s, m in zip(names, signs, mags,
                                                                                             strict=True)})
-    cols = record("length", excitation("steps", 0.8, 10.0, 1e-3, seed), true, 1e-3)
-    cols["p"] = add_sensor_noise(cols["p"], 200.0, 50.0, rng)
-    cols["z"] = add_sensor_noise(cols["z"], 1e-5, 5e-6, rng)
-    return true, check_recording("length", cols, NOMINAL, 5.0, len(NAMES))
+    cols = record(plant, excitation("steps", 0.8, 10.0, 1e-3, seed), true, 1e-3)
+    key, noise, step = ("z", 1e-5, 5e-6) if plant == "length" else ("alpha", 2e-4, 1e-4)
+    cols = read_sensors({k: cols[k] for k in ("t", "u", "p", key)},
+                        Sensors(pressure_noise=200.0, pressure_resolution=50.0, length_noise=noise,
+                                length_resolution=step), rng)
+    return true, check_recording(plant, cols, NOMINAL, 5.0, len(names))
 
 
 def _good(n: int = 50) -> dict:
@@ -80,8 +85,7 @@ def test_never_stuck_recording_flags_the_force_threshold():
     cols = record("length", excitation("steps", 0.8, 3.5, 1e-3, 3), rig, 1e-3)
     cols = {k: v[500:] for k, v in cols.items()}
     assert np.all(np.diff(cols["z"]) != 0)  # the premise: the length never holds still
-    cols["p"] = add_sensor_noise(cols["p"], 200.0, 0.0, rng)
-    cols["z"] = add_sensor_noise(cols["z"], 1e-5, 0.0, rng)
+    cols = read_sensors(cols, Sensors(pressure_noise=200.0, length_noise=1e-5), rng)
     res = fit(check_recording("length", cols, NOMINAL), ["C", "F_thr"], rig)
     assert not res.estimates["F_thr"].identifiable
     assert "F_thr" not in res.fitted()

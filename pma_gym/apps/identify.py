@@ -2,8 +2,10 @@
 
 ``excite`` writes the excitation voltage (t, u) for a rig; with ``--simulate`` it runs the signal
 through the model (the stand-in rig of ``pma_gym.sysid.excitation``) and writes a "recorded" CSV
-(t, u, p, z or alpha) with sensor noise. ``identify`` fits chosen parameters to such a CSV and
-writes a report, a plot and the fitted parameters as YAML that ``gym.make(..., params=...)`` takes.
+(t, u, p, z or alpha) as the envs' sensor model (``pma_gym.model.sensors.Sensors``: white noise,
+then an ADC step) reads it. ``identify`` fits chosen parameters to such a CSV and writes a
+report, a plot and the fitted parameters as YAML that ``gym.make(..., params=...)`` and
+``pma-gym train/benchmark --params`` take.
 """
 
 from __future__ import annotations
@@ -53,23 +55,12 @@ def register(subparsers) -> None:
     idf.set_defaults(func=run_identify)
 
 
-def _load_yaml(path: str | None) -> dict:
-    if path is None:
-        return {}
-    import yaml
-
-    if not Path(path).is_file():
-        raise FileNotFoundError(f"parameter file {path!r} does not exist")
-    data = yaml.safe_load(open(path)) or {}
-    if not isinstance(data, dict):
-        raise ValueError(f"{path!r} must hold a mapping of parameter names to numbers")
-    return data
-
-
 def run_excite(args: argparse.Namespace) -> int:
+    from pma_gym.apps.paramfile import load_params
+    from pma_gym.model.sensors import Sensors
     from pma_gym.params import PMAParams
     from pma_gym.sysid.data import write_csv
-    from pma_gym.sysid.excitation import add_sensor_noise, excitation, record
+    from pma_gym.sysid.excitation import excitation, read_sensors, record
 
     u = excitation(args.kind, args.amplitude, args.duration, args.dt, args.seed)
     out = Path(args.out)
@@ -78,17 +69,23 @@ def run_excite(args: argparse.Namespace) -> int:
         write_csv(out, {"t": np.arange(len(u)) * args.dt, "u": u})
         print(f"wrote {out} ({len(u)} samples; add u to the output of the rig's stabilising controller)")
         return 0
-    params = PMAParams().with_changes(**_load_yaml(args.params))
-    cols = record(args.plant, u, params, args.dt)
-    rng = np.random.default_rng(args.seed + 1)
+    params = PMAParams().with_changes(**load_params(args.params))
     key = "z" if args.plant == "length" else "alpha"
     noise_y = args.noise_y if args.noise_y is not None else (1e-5 if key == "z" else 2e-4)
     res_y = args.res_y if args.res_y is not None else (5e-6 if key == "z" else 1e-4)
-    rec = {"t": cols["t"], "u": cols["u"], "p": add_sensor_noise(cols["p"], args.noise_p, args.res_p, rng),
-           key: add_sensor_noise(cols[key], noise_y, res_y, rng)}
+    flags = {"--noise-p": args.noise_p, "--res-p": args.res_p, "--noise-y": noise_y, "--res-y": res_y}
+    for flag, value in flags.items():
+        if not (math.isfinite(value) and value >= 0):
+            raise ValueError(f"{flag} = {value!r} is not allowed; it must be a finite number >= 0")
+    sensors = Sensors(pressure_noise=args.noise_p, pressure_resolution=args.res_p, length_noise=noise_y,
+                      length_resolution=res_y, velocity=False)
+    cols = record(args.plant, u, params, args.dt)
+    rng = np.random.default_rng(args.seed + 1)
+    rec = read_sensors({k: cols[k] for k in ("t", "u", "p", key)}, sensors, rng)
     write_csv(out, rec)
-    print(f"wrote {out} ({len(u)} samples of t, u, p, {key}; simulated rig, sensor noise "
-          f"p {args.noise_p:g} Pa, {key} {noise_y:g})")
+    print(f"wrote {out} ({len(u)} samples of t, u, p, {key}; simulated rig read by pma_gym.model.sensors: "
+          f"p noise {args.noise_p:g} Pa, ADC step {args.res_p:g} Pa; {key} noise {noise_y:g}, "
+          f"ADC step {res_y:g})")
     return 0
 
 
@@ -130,12 +127,13 @@ def report_table(res) -> str:
 def run_identify(args: argparse.Namespace) -> int:
     import yaml
 
+    from pma_gym.apps.paramfile import load_params
     from pma_gym.params import PMAParams
     from pma_gym.sysid.data import load_recording
     from pma_gym.sysid.fit import check_names, fit
 
     names = check_names([n.strip() for n in args.fit.split(",") if n.strip()])
-    base = _load_yaml(args.params)
+    base = load_params(args.params)
     nominal = PMAParams().with_changes(**base)
     rec = load_recording(args.data, args.plant, nominal, args.u_max, n_params=len(names))
     print(f"fitting {names} to {len(rec.t)} samples ({rec.t[-1] - rec.t[0]:.2f} s) ...")
@@ -149,7 +147,8 @@ def run_identify(args: argparse.Namespace) -> int:
     table = report_table(res)
     stats = (f"residual RMS: p {res.residual_rms['p']:.4g} Pa, z {res.residual_rms['z']:.4g} m "
              f"(noise estimated from the data: p {res.noise['p']:.4g} Pa, z {res.noise['z']:.4g} m); "
-             f"{len(res.windows)} windows of {res.info['window_samples']} samples; "
+             f"{len(res.windows)} windows of {res.info['window_samples']} samples "
+             f"({len(res.info['outlier_windows'])} left out as outliers); "
              f"{res.nfev} evaluations; simulated {res.plant_steps} plant steps in "
              f"{res.seconds_simulating:.2f} s")
     skipped = [n for n, e in res.estimates.items() if not e.identifiable]

@@ -4,7 +4,7 @@ The thesis plant is open-loop unstable (one pole near +12 1/s at rest, SPEC 1.6)
 signal alone drives the load to the end of its range within a fraction of a second. So the
 excitation is a voltage *added* to a stabilising feedback, and what is recorded and fitted is
 the voltage actually applied (feedback + excitation). ``record`` simulates that loop with the
-model's own physics, then adds sensor noise.
+model's own physics; ``read_sensors`` then reads it through the envs' sensor models.
 """
 
 from __future__ import annotations
@@ -17,6 +17,7 @@ import scipy.signal
 from pma_gym.envs.backend import select_backend
 from pma_gym.model.load import joint_angle
 from pma_gym.model.plant import Plant
+from pma_gym.model.sensors import Sensors
 from pma_gym.params import PMAParams
 from pma_gym.sysid.simulate import LOADS, _stepper, param_table
 
@@ -145,13 +146,20 @@ def record(plant: str, u_exc: np.ndarray, params: PMAParams, dt: float, feedback
     return out
 
 
-def add_sensor_noise(values: np.ndarray, std: float, resolution: float,
-                     rng: np.random.Generator) -> np.ndarray:
-    """White Gaussian noise of ``std`` then rounding to multiples of ``resolution`` (0: none).
-
-    A small local sensor model (noise + quantisation) for the simulated recordings.
+def read_sensors(columns: dict[str, np.ndarray], sensors: Sensors,
+                 rng: np.random.Generator) -> dict[str, np.ndarray]:
+    """The recorded columns as the rig's ``sensors`` read them (``pma_gym.model.sensors``, the
+    model the envs use): the pressure ``p`` and the output (``z``, or ``alpha`` for the joint)
+    get its noise, offset, ADC steps and delay; ``t`` and ``u`` stay as they are.
     """
-    if std < 0 or resolution < 0:
-        raise ValueError(f"noise std = {std!r} and resolution = {resolution!r} must be >= 0")
-    noisy = values + std * rng.standard_normal(np.shape(values))
-    return np.round(noisy / resolution) * resolution if resolution > 0 else noisy
+    out = dict(columns)
+    key = "alpha" if "alpha" in columns else "z"
+    p, y = np.asarray(columns["p"], dtype=float), np.asarray(columns[key], dtype=float)
+    sensors = sensors.fresh()
+    if sensors.delay:  # at rest before t = 0 (Sensors.reset): the first readings are of the start state
+        sensors.reset(1, (p[:1], y[:1]))
+        read = [sensors.measure(p[k:k + 1], y[k:k + 1], rng) for k in range(len(p))]
+        out["p"], out[key] = (np.concatenate(v) for v in zip(*read, strict=True))
+    else:
+        out["p"], out[key] = sensors.read(p, y, rng)
+    return out
