@@ -77,6 +77,17 @@ def test_recovery_from_synthetic_data():
     assert abs(res.estimates["F_thr"].value / true.F_thr - 1) < 0.10
 
 
+def test_joint_recovery_from_synthetic_data():
+    """The joint plant, recorded as the angle alpha: c, chi, K, C within 3 % (one seeded draw; the
+    thresholds stay at their Table 4.1 values, which are the rig's)."""
+    names = ["c", "chi", "K", "C"]
+    true, rec = synthetic(1, "joint", names)
+    res = fit(rec, names, NOMINAL)
+    for name in names:
+        assert abs(res.estimates[name].value / getattr(true, name) - 1) < 0.03, name
+        assert res.estimates[name].identifiable
+
+
 def test_never_stuck_recording_flags_the_force_threshold():
     """A rig whose load never enters stick (velocity threshold 1e-9 m/s), recorded from 0.5 s on
     (after the breakaway from rest): the force threshold is never exercised."""
@@ -93,16 +104,38 @@ def test_never_stuck_recording_flags_the_force_threshold():
     assert abs(res.estimates["C"].value / rig.C - 1) < 0.02
 
 
+COVERAGE_SEEDS = range(100, 120)
+COVERED = ("c", "chi", "K", "C", "F_thr")
+
+
+@pytest.fixture(scope="session")
+def coverage_dir(tmp_path_factory):
+    """A folder shared by the xdist workers of one session (each worker's base temp lies in it)."""
+    root = tmp_path_factory.getbasetemp()
+    folder = (root.parent if os.environ.get("PYTEST_XDIST_WORKER") else root) / "sysid-coverage"
+    folder.mkdir(exist_ok=True)
+    return folder
+
+
 @pytest.mark.slow
-@pytest.mark.skipif(not os.environ.get("PMA_SYSID_COVERAGE"),
-                    reason="20 fits of about 30 s; set PMA_SYSID_COVERAGE=1 (measured 50/100, not 90 %)")
-def test_intervals_cover_truth_in_most_repetitions():
-    hits = total = 0
-    for seed in range(20):
-        true, rec = synthetic(100 + seed)
-        res = fit(rec, NAMES, NOMINAL)
-        for name in ("c", "chi", "K", "C", "F_thr"):
-            e = res.estimates[name]
-            total += 1
-            hits += bool(e.identifiable and e.low <= getattr(true, name) <= e.high)
-    assert hits / total >= 0.9, f"{hits}/{total}"
+@pytest.mark.parametrize("seed", COVERAGE_SEEDS)
+def test_intervals_cover_truth_in_most_repetitions(seed, coverage_dir):
+    """The 95 % intervals of c, chi, K, C and F_thr cover the true values in >= 90 % of the 20
+    seeded rigs together, and no seed gives the velocity threshold an interval that misses it.
+
+    One fit per test, so that the xdist workers share the 20 fits; each test leaves its hits in a
+    folder of the session, and the test that completes the set asserts the share over all 20.
+    """
+    true, rec = synthetic(seed)
+    res = fit(rec, NAMES, NOMINAL)
+    e = res.estimates["zdot_thr"]
+    assert not e.identifiable or e.low <= true.zdot_thr <= e.high, f"seed {seed}: confident and wrong: {e}"
+    est = res.estimates
+    hits = [bool(est[n].identifiable and est[n].low <= getattr(true, n) <= est[n].high) for n in COVERED]
+    tmp = coverage_dir / f"{seed}.part"
+    tmp.write_text(json.dumps(hits))
+    tmp.rename(coverage_dir / f"{seed}.json")  # whole files only: the last writer sees every seed
+    done = sorted(coverage_dir.glob("*.json"))
+    if len(done) == len(COVERAGE_SEEDS):
+        every = [h for f in done for h in json.loads(f.read_text())]
+        assert sum(every) / len(every) >= 0.9, f"{sum(every)}/{len(every)} intervals cover the truth"
