@@ -639,7 +639,7 @@ def fit(rec: Recording, names: list[str] | tuple[str, ...], nominal: PMAParams |
         lo = min(logs[inside[0]], float(np.percentile(boot, 2.5)), -Z95 * sd, -0.005)
         hi = max(logs[inside[-1]], float(np.percentile(boot, 97.5)), Z95 * sd, 0.005)
         ok = lo > logs[0] and hi < logs[-1] and hi - lo <= math.log(max_spread)
-        note = "" if ok else ("the 95 % interval (profile, window bootstrap and phase), "
+        note = "" if ok else ("the 95 % interval (profile and window bootstrap), "
                               f"x{math.exp(lo):.3g} ... x{math.exp(hi):.3g} of the estimate, spans more than "
                               f"a factor {max_spread:g}: the data do not determine it")
         estimates[name] = Estimate(name, value, value * math.exp(lo), value * math.exp(hi), ok, note)
