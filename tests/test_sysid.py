@@ -2,31 +2,36 @@
 
 from __future__ import annotations
 
+import json
 import os
 
 import numpy as np
 import pytest
 
+from pma_gym.model.sensors import Sensors
 from pma_gym.params import PMAParams
 from pma_gym.sysid.data import check_recording
-from pma_gym.sysid.excitation import add_sensor_noise, excitation, record
+from pma_gym.sysid.excitation import excitation, read_sensors, record
 from pma_gym.sysid.fit import fit
 
 NAMES = ["c", "chi", "K", "C", "F_thr", "zdot_thr"]
 NOMINAL = PMAParams()
 
 
-def synthetic(seed: int):
-    """10 s of the default excitation on a rig 20-40 % off Table 4.1, with sensor noise
-    (pressure 200 Pa std, 50 Pa steps; length 10 um std, 5 um steps)."""
+def synthetic(seed: int, plant: str = "length", names: list[str] = NAMES):
+    """10 s of the default excitation on a rig with ``names`` 20-40 % off Table 4.1, read by
+    sensors with noise and ADC steps (pressure 200 Pa std, 50 Pa steps; length 10 um std, 5 um
+    steps, or for the joint angle 0.2 mrad std, 0.1 mrad steps)."""
     rng = np.random.default_rng(seed)
-    signs, mags = rng.choice([-1.0, 1.0], len(NAMES)), rng.uniform(0.2, 0.4, len(NAMES))
-    true = NOMINAL.with_changes(**{n: getattr(NOMINAL, n) * (1 + s * m) for n, s, m in zip(NAMES, signs, mags,
+    signs, mags = rng.choice([-1.0, 1.0], len(names)), rng.uniform(0.2, 0.4, len(names))
+    true = NOMINAL.with_changes(**{n: getattr(NOMINAL, n) * (1 + s * m) for n, s, m in zip(names, signs, mags,
                                                                                             strict=True)})
-    cols = record("length", excitation("steps", 0.8, 10.0, 1e-3, seed), true, 1e-3)
-    cols["p"] = add_sensor_noise(cols["p"], 200.0, 50.0, rng)
-    cols["z"] = add_sensor_noise(cols["z"], 1e-5, 5e-6, rng)
-    return true, check_recording("length", cols, NOMINAL, 5.0, len(NAMES))
+    cols = record(plant, excitation("steps", 0.8, 10.0, 1e-3, seed), true, 1e-3)
+    key, noise, step = ("z", 1e-5, 5e-6) if plant == "length" else ("alpha", 2e-4, 1e-4)
+    cols = read_sensors({k: cols[k] for k in ("t", "u", "p", key)},
+                        Sensors(pressure_noise=200.0, pressure_resolution=50.0, length_noise=noise,
+                                length_resolution=step), rng)
+    return true, check_recording(plant, cols, NOMINAL, 5.0, len(names))
 
 
 def _good(n: int = 50) -> dict:
@@ -72,6 +77,17 @@ def test_recovery_from_synthetic_data():
     assert abs(res.estimates["F_thr"].value / true.F_thr - 1) < 0.10
 
 
+def test_joint_recovery_from_synthetic_data():
+    """The joint plant, recorded as the angle alpha: c, chi, K, C within 3 % (one seeded draw; the
+    thresholds stay at their Table 4.1 values, which are the rig's)."""
+    names = ["c", "chi", "K", "C"]
+    true, rec = synthetic(1, "joint", names)
+    res = fit(rec, names, NOMINAL)
+    for name in names:
+        assert abs(res.estimates[name].value / getattr(true, name) - 1) < 0.03, name
+        assert res.estimates[name].identifiable
+
+
 def test_never_stuck_recording_flags_the_force_threshold():
     """A rig whose load never enters stick (velocity threshold 1e-9 m/s), recorded from 0.5 s on
     (after the breakaway from rest): the force threshold is never exercised."""
@@ -80,8 +96,7 @@ def test_never_stuck_recording_flags_the_force_threshold():
     cols = record("length", excitation("steps", 0.8, 3.5, 1e-3, 3), rig, 1e-3)
     cols = {k: v[500:] for k, v in cols.items()}
     assert np.all(np.diff(cols["z"]) != 0)  # the premise: the length never holds still
-    cols["p"] = add_sensor_noise(cols["p"], 200.0, 0.0, rng)
-    cols["z"] = add_sensor_noise(cols["z"], 1e-5, 0.0, rng)
+    cols = read_sensors(cols, Sensors(pressure_noise=200.0, length_noise=1e-5), rng)
     res = fit(check_recording("length", cols, NOMINAL), ["C", "F_thr"], rig)
     assert not res.estimates["F_thr"].identifiable
     assert "F_thr" not in res.fitted()
@@ -89,16 +104,38 @@ def test_never_stuck_recording_flags_the_force_threshold():
     assert abs(res.estimates["C"].value / rig.C - 1) < 0.02
 
 
+COVERAGE_SEEDS = range(100, 120)
+COVERED = ("c", "chi", "K", "C", "F_thr")
+
+
+@pytest.fixture(scope="session")
+def coverage_dir(tmp_path_factory):
+    """A folder shared by the xdist workers of one session (each worker's base temp lies in it)."""
+    root = tmp_path_factory.getbasetemp()
+    folder = (root.parent if os.environ.get("PYTEST_XDIST_WORKER") else root) / "sysid-coverage"
+    folder.mkdir(exist_ok=True)
+    return folder
+
+
 @pytest.mark.slow
-@pytest.mark.skipif(not os.environ.get("PMA_SYSID_COVERAGE"),
-                    reason="20 fits of about 30 s; set PMA_SYSID_COVERAGE=1 (measured 50/100, not 90 %)")
-def test_intervals_cover_truth_in_most_repetitions():
-    hits = total = 0
-    for seed in range(20):
-        true, rec = synthetic(100 + seed)
-        res = fit(rec, NAMES, NOMINAL)
-        for name in ("c", "chi", "K", "C", "F_thr"):
-            e = res.estimates[name]
-            total += 1
-            hits += bool(e.identifiable and e.low <= getattr(true, name) <= e.high)
-    assert hits / total >= 0.9, f"{hits}/{total}"
+@pytest.mark.parametrize("seed", COVERAGE_SEEDS)
+def test_intervals_cover_truth_in_most_repetitions(seed, coverage_dir):
+    """The 95 % intervals of c, chi, K, C and F_thr cover the true values in >= 90 % of the 20
+    seeded rigs together, and no seed gives the velocity threshold an interval that misses it.
+
+    One fit per test, so that the xdist workers share the 20 fits; each test leaves its hits in a
+    folder of the session, and the test that completes the set asserts the share over all 20.
+    """
+    true, rec = synthetic(seed)
+    res = fit(rec, NAMES, NOMINAL)
+    e = res.estimates["zdot_thr"]
+    assert not e.identifiable or e.low <= true.zdot_thr <= e.high, f"seed {seed}: confident and wrong: {e}"
+    est = res.estimates
+    hits = [bool(est[n].identifiable and est[n].low <= getattr(true, n) <= est[n].high) for n in COVERED]
+    tmp = coverage_dir / f"{seed}.part"
+    tmp.write_text(json.dumps(hits))
+    tmp.rename(coverage_dir / f"{seed}.json")  # whole files only: the last writer sees every seed
+    done = sorted(coverage_dir.glob("*.json"))
+    if len(done) == len(COVERAGE_SEEDS):
+        every = [h for f in done for h in json.loads(f.read_text())]
+        assert sum(every) / len(every) >= 0.9, f"{sum(every)}/{len(every)} intervals cover the truth"
