@@ -26,6 +26,7 @@ sweeps() {  # 12 Optuna trials each on 4 of the agents' evaluation episodes (the
 }
 
 copy() {  # the trained seeds, without the final model, checkpoints and TensorBoard logs
+  shopt -s nullglob  # a set whose folder is not here is skipped
   for set in $SETS; do
     for d in "${set%%:*}"/seed*/; do
       s=$(basename "$d")
