@@ -14,7 +14,7 @@ import time
 import numpy as np
 from stable_baselines3.common.env_util import make_vec_env
 
-from train.residual import make_residual_vec_env
+from train.residual_vec import make_residual_vec_env
 from train.wrappers import make_env
 
 ENV = "pma_gym/PMAJoint-v0"

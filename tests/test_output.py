@@ -8,7 +8,6 @@ import os
 import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import pytest
@@ -135,6 +134,7 @@ def test_interrupted_reproduce_keeps_the_old_folder_and_a_second_writer_is_refus
     out = tmp_path / "reproduction"
     files = _old_folder(out)
     proc, seen = _start_reproduce(out)
+    proc.send_signal(signal.SIGSTOP)  # held mid-run (and holding its lock), however slow the second start
     try:
         second = subprocess.run(
             [sys.executable, "-m", "pma_gym", "reproduce", "--only", "6", "--out", str(out)],
@@ -143,8 +143,8 @@ def test_interrupted_reproduce_keeps_the_old_folder_and_a_second_writer_is_refus
         assert second.stderr.strip().count("\n") == 0
         assert second.stderr.startswith("pma-gym reproduce: error:") and "another process" in second.stderr
     finally:
-        time.sleep(0.2)
-        proc.send_signal(signal.SIGINT)
+        proc.send_signal(signal.SIGINT)  # delivered when it runs again
+        proc.send_signal(signal.SIGCONT)
         _, err = proc.communicate(timeout=300)
     err = seen + err.decode()
     assert proc.returncode == 130, err

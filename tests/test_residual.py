@@ -15,7 +15,8 @@ from pma_gym.rollout import rollout
 pytest.importorskip("stable_baselines3")
 from stable_baselines3.common.env_util import make_vec_env  # noqa: E402
 
-from train.residual import ResidualRule, make_residual_vec_env  # noqa: E402
+from train.residual import ResidualRule  # noqa: E402
+from train.residual_vec import make_residual_vec_env  # noqa: E402
 from train.wrappers import make_env  # noqa: E402
 
 DIRECT = {"scale": 1.0, "nominal": {"ms": 0.75}}

@@ -59,12 +59,12 @@ def env_factory(env_id: str, pipe: dict, scenario: Any):
 
 def build_vec_env(env_id: str, pipe: dict, n_envs: int, seed: int, scenario: Any, vec_env: str = "auto"):
     """SB3 VecEnv of ``n_envs`` agent envs: "batched" (one batched vector env: ``make_sb3_vec_env``,
-    or ``train.residual.make_residual_vec_env`` for residual agents), "dummy" (DummyVecEnv over
+    or ``train.residual_vec.make_residual_vec_env`` for residual agents), "dummy" (DummyVecEnv over
     single envs with Monitor) or "auto" (batched)."""
     from stable_baselines3.common.env_util import make_vec_env
 
     from pma_gym.envs.sb3 import make_sb3_vec_env
-    from train.residual import make_residual_vec_env
+    from train.residual_vec import make_residual_vec_env
 
     if vec_env == "auto":
         vec_env = "batched"

@@ -1,0 +1,109 @@
+"""The residual agent's batched env: ``ResidualVecEnv``, an SB3 ``VecEnv`` over one batched
+``PMAVectorEnv`` at the plant's step, with the nominal controller's ``act_batch`` (the rule:
+``train.residual``). Its own module, so that the rule imports without SB3."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from gymnasium import spaces
+
+from pma_gym.envs.batch_info import take_info
+from pma_gym.envs.sb3 import PMASB3VecEnv
+from train.residual import ResidualRule, nominal_controller, nominal_voltage
+
+
+def make_residual_vec_env(
+    env_id: str, n_envs: int, residual: dict, seed: int | None = 0, scenario: Any = None,
+    control_period: float = 0.01, env_kwargs: dict | None = None, sim_dt: float = 1e-3,
+) -> Any:
+    """An SB3 ``VecEnv`` of ``n_envs`` residual-agent envs stepped as one batch (``ResidualVecEnv``):
+    what ``make_vec_env`` over ``train.wrappers.make_env(..., residual=...)`` gives, on the batched
+    env. ``seed``: env i is seeded ``seed + i`` at the first reset."""
+    from pma_gym.envs.vector import PMAVectorEnv
+    from pma_gym.plants import plant_of_env_id
+    from pma_gym.validation import steps_per_period
+
+    plant = plant_of_env_id(env_id).name
+    hold = steps_per_period("control_period", control_period, sim_dt)
+    kw = dict(env_kwargs or {})
+    kw.update(dt=float(sim_dt), substeps=1)
+    venv = PMAVectorEnv(n_envs, plant=plant, scenario=scenario, autoreset_mode="same_step", **kw)
+    out = ResidualVecEnv(venv, nominal_controller(plant, residual.get("nominal")),
+                         ResidualRule.from_config(residual), hold)
+    if seed is not None:
+        out.seed(seed)
+    return out
+
+
+class ResidualVecEnv(PMASB3VecEnv):
+    """The residual agent on one batched env at the plant's step: each agent step holds the
+    correction for ``hold`` plant steps while the nominal controller acts at every one
+    (``act_batch``), and returns the mean of their rewards, as ``ResidualWrapper`` does.
+
+    A plant whose episode ends inside the hold reports the end in that agent step, and its
+    rewards after the end are not counted. It starts its next episode at once with no
+    correction and runs the rest of the hold on the nominal controller alone, so that
+    episode's first observation comes a few plant steps after its start.
+    """
+
+    def __init__(self, venv: Any, controller: Any, rule: ResidualRule, hold: int) -> None:
+        super().__init__(venv, rescale_action=False)
+        self.controller, self.rule, self.hold = controller, rule, int(hold)
+        self.u_max = float(venv.u_max)
+        self.period = self.hold * float(venv.dt)
+        self.observation_space = rule.observation_space(venv.single_observation_space)
+        self.action_space = spaces.Box(-1.0, 1.0, (1,), dtype=np.float32)
+        self._c = np.zeros(self.num_envs)
+        self._u_nom = np.zeros(self.num_envs)
+
+    def _nominal(self, obs: np.ndarray, info: dict) -> np.ndarray:
+        return nominal_voltage(self.controller.act_batch(obs, info).reshape(-1), self.u_max)
+
+    def _augment(self, obs: np.ndarray, u_nom: np.ndarray, c: np.ndarray) -> np.ndarray:
+        return np.column_stack([obs, *self.rule.extra_obs(u_nom, c, self.u_max)]).astype(np.float32)
+
+    def reset(self) -> np.ndarray:
+        obs = super().reset()
+        self.controller.reset(self.venv)
+        self._c[:] = 0.0
+        self._u_nom = self._nominal(obs, self.last_info)
+        return self._augment(obs, self._u_nom, self._c)
+
+    def _plant_step(self, a: np.ndarray) -> tuple:
+        n = self.num_envs
+        c = self.rule.next_correction(self._c, a.reshape(n).astype(float), self.period)
+        charge = self.rule.change_charge(self._c, c)
+        done, term, trunc = (np.zeros(n, dtype=bool) for _ in range(3))
+        total, count = np.zeros(n), np.zeros(n)
+        final_obs = np.full(n, None, dtype=object)
+        reasons = np.full(n, None, dtype=object)
+        u_nom = self._u_nom
+        for _ in range(self.hold):
+            u = np.clip(u_nom + c, -self.u_max, self.u_max).reshape(n, 1)
+            obs, r, te, tr, info = self.venv.step(u)
+            live = ~done
+            total += np.where(live, r, 0.0)
+            count += live
+            ended = (te | tr) & live
+            if ended.any():
+                ix = np.flatnonzero(ended)
+                fin = take_info(info["final_info"], ix)
+                last = np.stack([info["final_obs"][i] for i in ix])
+                with np.errstate(all="ignore"):  # a non-finite final state: its voltage counts as 0
+                    aug = self._augment(last, self._nominal(last, fin), c[ix])
+                for j, i in enumerate(ix):
+                    final_obs[i] = aug[j]
+                if "termination_reason" in fin:
+                    reasons[ix] = fin["termination_reason"]
+                term |= te & live
+                trunc |= tr & live
+                done |= ended
+                c = np.where(ended, 0.0, c)  # the next episode starts without a correction
+            u_nom = self._nominal(obs, info)
+        self._c, self._u_nom = c, u_nom
+        out = {"final_obs": final_obs, "final_info": {"termination_reason": reasons}}
+        for key in self.info_keys:
+            out[key] = info[key]
+        return self._augment(obs, u_nom, c), total / count - charge, term, trunc, out
