@@ -120,8 +120,10 @@ def test_second_writer_is_refused_while_the_first_holds_the_folder(tmp_path):
 def _start_reproduce(out: Path) -> tuple[subprocess.Popen, str]:
     """``pma-gym reproduce --out OUT`` (all 19 runs) started; returns once its progress bar shows."""
     env = dict(os.environ, MPLBACKEND="Agg", PYTHONPATH=ROOT)
+    # SIGINT as a terminal sends it, also when this suite runs in the background (which ignores it)
     proc = subprocess.Popen([sys.executable, "-m", "pma_gym", "reproduce", "--out", str(out)],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, cwd=ROOT, env=env)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, cwd=ROOT, env=env,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     seen = b""
     while b"thesis runs" not in seen:
         chunk = os.read(proc.stderr.fileno(), 4096)
