@@ -25,6 +25,7 @@ import tempfile
 from pathlib import Path
 
 import numpy as np
+import yaml
 
 from pma_gym.apps.benchmark import run_benchmark
 from pma_gym.apps.stats import iqm
@@ -73,8 +74,6 @@ def main() -> None:
     nominal = {r["scenario"]: r for r in base if r["policy"] == "flatness-nominal"}
     oracle = {r["scenario"]: r for r in base if r["policy"] == "flatness-oracle"}
     for folder in map(Path, args.agents):
-        import yaml
-
         residual = bool(yaml.safe_load((folder / "config.yml").read_text()).get("residual"))
         first = None
         for steps, wall, model, stats in checkpoints(folder)[args.every - 1::args.every]:
