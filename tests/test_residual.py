@@ -22,6 +22,7 @@ from train.wrappers import make_env  # noqa: E402
 DIRECT = {"scale": 1.0, "nominal": {"ms": 0.75}}
 RATE = {"scale": 1.0, "rate": 20.0, "deadband": 0.1, "change_weight": 0.05, "nominal": {"ms": 0.75}}
 BAND = {"scale": 1.0, "band": 0.1, "nominal": {"ms": 0.75}}
+BASIS = {"scale": 1.0, "basis": -35.0, "change_weight": 0.05, "nominal": {"ms": 0.75}}
 
 
 def test_direct_rule_sets_the_correction_to_scale_times_the_action():
@@ -63,12 +64,41 @@ def test_change_charge_is_the_weighted_total_variation_of_the_correction():
     ({"band": 2.5, "scale": 1.0}, r"residual band = 2\.5 V .*\[0, 2\*scale\)"),
     ({"band": 0.1, "rate": 5.0}, "band is for the direct rule"),
     ({"change_weight": -0.1}, r"change_weight = -0\.1 .*>= 0"),
+    ({"basis": [-35.0, 0.0, -35.0]}, r"residual basis = \(-35\.0, 0\.0, -35\.0\) .*three negative"),
+    ({"basis": [-35.0, -35.0]}, r"residual basis = \(-35\.0, -35\.0\) .*three negative"),
     ({"scal": 1.0}, r"\['scal'\] are not allowed; valid keys are \['scale', 'nominal', 'rate', "
-                    r"'deadband', 'band', 'change_weight'\]"),
+                    r"'deadband', 'band', 'change_weight', 'basis'\]"),
 ])
 def test_bad_residual_settings_are_refused_by_name(settings, match):
     with pytest.raises(ValueError, match=match):
         ResidualRule.from_config(settings)
+
+
+def test_basis_rule_blends_the_two_controllers_voltages():
+    rule = ResidualRule.from_config({"scale": 2.0, "basis": -35.0})
+    assert rule.basis == (-35.0, -35.0, -35.0) and rule.n_extra == 3
+    # U = U_nom + (c / scale) * (U_basis - U_nom): 1 + 0.5 * 2 = 2; c = 0 is the nominal voltage
+    np.testing.assert_allclose(rule.voltage(np.array([1.0, 1.0, -0.5]), np.array([1.0, 0.0, -2.0]), 2.0),
+                               [2.0, 1.0, -2.5])
+    np.testing.assert_allclose(rule.extra_obs(1.0, 1.0, 5.0, 2.0), [0.2, 0.4, 0.5])
+    assert ResidualRule(scale=1.0).voltage(1.0, 0.25, 3.0) == 1.25  # no basis: du plays no part
+
+
+@pytest.mark.parametrize("action, poles", [(1.0, (-35.0,) * 3), (0.0, (-25.0,) * 3)],
+                         ids=["full-weight-is-the-basis", "zero-weight-is-the-nominal"])
+def test_basis_rule_at_a_held_weight_is_a_flatness_controller(action, poles):
+    """Weight 1 is the flatness controller with the basis poles, weight 0 the nominal one."""
+    env = make_env("pma_gym/PMAJoint-v0", "thesis-7", 0.01, BASIS)
+    env.reset(seed=0)
+    assert env.observation_space.shape == (12,)
+    ys, done = [], False
+    while not done:
+        obs, _, te, tr, info = env.step(np.full(1, action))
+        ys.append(info["y"])
+        done = te or tr
+    ref = rollout(gym.make("pma_gym/PMAJoint-v0", scenario="thesis-7"),
+                  FlatnessController("joint", poles=poles, knowledge="nominal", params=PMAParams(ms=0.75)))
+    np.testing.assert_allclose(np.array(ys), ref.y[10::10], rtol=0, atol=1e-12)
 
 
 def test_rate_rule_inside_the_deadband_is_the_nominal_flatness_controller():
@@ -86,7 +116,7 @@ def test_rate_rule_inside_the_deadband_is_the_nominal_flatness_controller():
     np.testing.assert_array_equal(np.array(ys), ref.y[10::10])
 
 
-@pytest.mark.parametrize("residual", [DIRECT, RATE, BAND], ids=["direct", "rate", "band"])
+@pytest.mark.parametrize("residual", [DIRECT, RATE, BAND, BASIS], ids=["direct", "rate", "band", "basis"])
 def test_batched_residual_env_steps_as_the_single_env_wrapper(residual):
     """The same actions give the same observations, rewards and episode ends as SB3's
     DummyVecEnv over ResidualWrapper envs, up to the first end (after it the batched env runs

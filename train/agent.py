@@ -28,7 +28,7 @@ import yaml
 from pma_gym.validation import steps_per_period
 from train.algos import RECURRENT, algo_class
 from train.norm import NormStats, load_pickle_stats, load_stats
-from train.residual import ResidualRule, nominal_controller, nominal_voltage
+from train.residual import NominalVoltages, ResidualRule, nominal_controller
 
 WHICH = ("best", "final")
 #: module of the policy class each algorithm saves (``policy_class`` in the zip's JSON)
@@ -203,8 +203,9 @@ class AgentPolicy:
         self.name = f"{self.algo}{'-residual' if self.residual else ''}"
         self._ctrl = None
         if self.residual:
-            self._ctrl = nominal_controller(self.config.get("plant", "joint"), self.residual.get("nominal"))
             self.rule = ResidualRule.from_config(self.residual)
+            self._ctrl = NominalVoltages(nominal_controller(self.config.get("plant", "joint"),
+                                                            self.residual.get("nominal")), self.rule)
         self._hold, self._k, self._a, self._c = 1, 0, 0.0, 0.0
         self.frame_stack = int(hp.get("frame_stack") or 1)  # as VecFrameStack: zeros, newest last
         self.recurrent = self.algo in RECURRENT
@@ -236,12 +237,12 @@ class AgentPolicy:
 
     def act(self, obs: np.ndarray, info: dict) -> np.ndarray:
         obs = np.asarray(obs, dtype=np.float32)
-        u_nom = 0.0
+        u_nom, du = 0.0, 0.0
         if self._ctrl is not None:  # as ResidualWrapper._augment
-            u_nom = float(nominal_voltage(self._ctrl.act(obs, info)[0], self.u_max))
+            u_nom, du = self._ctrl.act(obs, info)
         if self._k % self._hold == 0:
             x = obs if self._ctrl is None else \
-                np.append(obs, self.rule.extra_obs(u_nom, self._c, self.u_max)).astype(np.float32)
+                np.append(obs, self.rule.extra_obs(u_nom, self._c, self.u_max, du)).astype(np.float32)
             x = self._memory(self._normalize(x))
             if self.recurrent:  # the LSTM state carries over between agent steps
                 action, self._state = self.model.predict(x, state=self._state, deterministic=True,
@@ -254,7 +255,7 @@ class AgentPolicy:
                 self._c = float(self.rule.next_correction(self._c, self._a, self._hold * self._dt))
         self._k += 1
         if self._ctrl is not None:
-            u = u_nom + self._c
+            u = float(self.rule.voltage(u_nom, self._c, du))
         else:
             u = self._a * self.u_max  # RescaleAction([-1, 1] -> [-u_max, u_max]) is linear
         return np.array([np.clip(u, -self.u_max, self.u_max)], dtype=np.float32)

@@ -16,6 +16,14 @@ a in [-1, 1] sets the correction, and is the one rule used in training (``train.
 
 With a rate or a band the observation gains c / scale, which is then part of the agent's state.
 
+``basis`` (a triple pole, 1/s) makes the correction a blend weight instead of a voltage: a second
+flatness controller with the same (nominal) knowledge and these faster poles acts beside the
+nominal one, and U = U_nominal + (c / scale) * (U_basis - U_nominal), recomputed at every plant
+step while c is held. c = 0 is the nominal controller, c = scale the faster one. A fixed fast pole
+tracks a moving reference far better but chatters in stick on a constant set point; the blend lets
+the agent choose between them from the state. The observation then gains (U_basis - U_nominal) /
+u_max and c / scale.
+
 ``change_weight`` charges the agent for moving its correction: the training reward of an agent step
 is the mean of the plant's rewards over the hold minus change_weight * |c_new - c| / scale. The
 charge is the correction's total variation, the measure of a jittery voltage, so a change has to
@@ -32,7 +40,7 @@ from typing import Any
 import numpy as np
 from gymnasium import spaces
 
-KEYS = ("scale", "nominal", "rate", "deadband", "band", "change_weight")
+KEYS = ("scale", "nominal", "rate", "deadband", "band", "change_weight", "basis")
 
 
 @dataclass(frozen=True)
@@ -44,6 +52,7 @@ class ResidualRule:
     deadband: float = 0.0  # |a| up to this holds the correction (rate rule only)
     band: float = 0.0  # V: the direct rule keeps the correction while scale*a is this close to it
     change_weight: float = 0.0  # training reward charge per unit |change of c| / scale
+    basis: tuple[float, float, float] | None = None  # 1/s: poles of the controller c blends toward
 
     def __post_init__(self) -> None:
         if not (np.isfinite(self.scale) and self.scale > 0):
@@ -63,6 +72,10 @@ class ResidualRule:
         if not (np.isfinite(self.change_weight) and self.change_weight >= 0):
             raise ValueError(f"residual change_weight = {self.change_weight!r} is not allowed; it must be a "
                              "number >= 0")
+        if self.basis is not None and not (len(self.basis) == 3 and all(
+                isinstance(v, (int, float)) and np.isfinite(v) and v < 0 for v in self.basis)):
+            raise ValueError(f"residual basis = {self.basis!r} is not allowed; it must be three negative "
+                             "real poles [1/s] (or one, used three times)")
 
     @classmethod
     def from_config(cls, residual: dict | None) -> ResidualRule:
@@ -72,15 +85,24 @@ class ResidualRule:
         unknown = sorted(set(residual) - set(KEYS))
         if unknown:
             raise ValueError(f"residual settings {unknown} are not allowed; valid keys are {list(KEYS)}")
-        rate = residual.get("rate")
+        rate, basis = residual.get("rate"), residual.get("basis")
+        if isinstance(basis, (int, float)):  # one pole: the triple pole
+            basis = [basis]
+        if isinstance(basis, (list, tuple)):
+            basis = tuple(basis) * 3 if len(basis) == 1 else tuple(basis)
         return cls(scale=float(residual.get("scale", 2.0)), rate=None if rate is None else float(rate),
                    deadband=float(residual.get("deadband", 0.0)), band=float(residual.get("band", 0.0)),
-                   change_weight=float(residual.get("change_weight", 0.0)))
+                   change_weight=float(residual.get("change_weight", 0.0)), basis=basis)
 
     @property
     def n_extra(self) -> int:
         """Entries the rule adds to the plant's observation."""
-        return 1 if self.rate is None and not self.band else 2
+        return 1 + (self.basis is not None) + self.holds_state
+
+    @property
+    def holds_state(self) -> bool:
+        """Whether c / scale is part of the observation (it is the agent's state)."""
+        return self.rate is not None or bool(self.band) or self.basis is not None
 
     def next_correction(self, c: Any, a: Any, period: float) -> Any:
         """The correction [V] held for the next control period, from the held one ``c`` and the
@@ -102,12 +124,22 @@ class ResidualRule:
         return spaces.Box(np.append(inner.low, -np.ones(k)).astype(np.float32),
                           np.append(inner.high, np.ones(k)).astype(np.float32), dtype=np.float32)
 
-    def extra_obs(self, u_nom: Any, c: Any, u_max: float) -> list:
-        """The entries appended to the observation: U_nominal / u_max (and c / scale)."""
+    def extra_obs(self, u_nom: Any, c: Any, u_max: float, du: Any = 0.0) -> list:
+        """The entries appended to the observation: U_nominal / u_max (with a basis,
+        (U_basis - U_nominal) / u_max; with a rate, band or basis, c / scale)."""
         extra = [np.asarray(u_nom, dtype=float) / u_max]
-        if self.n_extra == 2:
+        if self.basis is not None:
+            extra.append(np.broadcast_to(np.asarray(du, dtype=float), np.shape(u_nom)) / u_max)
+        if self.holds_state:
             extra.append(np.asarray(c, dtype=float) / self.scale)
         return extra
+
+    def voltage(self, u_nom: Any, c: Any, du: Any = 0.0) -> Any:
+        """U before the clip to +-u_max: U_nominal + c, or with a basis U_nominal + (c / scale) * du,
+        du = U_basis - U_nominal; any batch shape."""
+        if self.basis is None:
+            return np.asarray(u_nom) + c
+        return np.asarray(u_nom) + np.asarray(c) / self.scale * du
 
 
 def nominal_voltage(u: Any, u_max: float) -> Any:
@@ -122,3 +154,33 @@ def nominal_controller(plant: str, nominal: dict | None) -> Any:
     from pma_gym.params import PMAParams
 
     return FlatnessController(plant=plant, knowledge="nominal", params=PMAParams(**(nominal or {})))
+
+
+class NominalVoltages:
+    """The voltages the correction applies to, from one observation: U_nominal and du =
+    U_basis - U_nominal (0 without a basis), each clipped as ``nominal_voltage``."""
+
+    def __init__(self, controller: Any, rule: ResidualRule) -> None:
+        from baselines import FlatnessController
+
+        self.controller, self.u_max = controller, float(controller.u_max)
+        self.basis = None if rule.basis is None else FlatnessController(
+            plant=controller.plant, knowledge="nominal", params=controller.params, poles=rule.basis)
+
+    def reset(self, env: Any = None) -> None:
+        for ctrl in (self.controller, self.basis):
+            if ctrl is not None:
+                ctrl.reset(env)
+        self.u_max = float(self.controller.u_max)
+
+    def act(self, obs: Any, info: dict) -> tuple[float, float]:
+        u = float(nominal_voltage(self.controller.act(obs, info)[0], self.u_max))
+        if self.basis is None:
+            return u, 0.0
+        return u, float(nominal_voltage(self.basis.act(obs, info)[0], self.u_max)) - u
+
+    def act_batch(self, obs: Any, info: dict) -> tuple[np.ndarray, Any]:
+        u = nominal_voltage(self.controller.act_batch(obs, info).reshape(-1), self.u_max)
+        if self.basis is None:
+            return u, 0.0
+        return u, nominal_voltage(self.basis.act_batch(obs, info).reshape(-1), self.u_max) - u

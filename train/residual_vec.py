@@ -11,7 +11,7 @@ from gymnasium import spaces
 
 from pma_gym.envs.batch_info import take_info
 from pma_gym.envs.sb3 import PMASB3VecEnv
-from train.residual import ResidualRule, nominal_controller, nominal_voltage
+from train.residual import NominalVoltages, ResidualRule, nominal_controller
 
 
 def make_residual_vec_env(
@@ -50,26 +50,26 @@ class ResidualVecEnv(PMASB3VecEnv):
 
     def __init__(self, venv: Any, controller: Any, rule: ResidualRule, hold: int) -> None:
         super().__init__(venv, rescale_action=False)
-        self.controller, self.rule, self.hold = controller, rule, int(hold)
+        self.rule, self.hold = rule, int(hold)
+        self.controller = NominalVoltages(controller, rule)
         self.u_max = float(venv.u_max)
         self.period = self.hold * float(venv.dt)
         self.observation_space = rule.observation_space(venv.single_observation_space)
         self.action_space = spaces.Box(-1.0, 1.0, (1,), dtype=np.float32)
         self._c = np.zeros(self.num_envs)
         self._u_nom = np.zeros(self.num_envs)
+        self._du: Any = 0.0
 
-    def _nominal(self, obs: np.ndarray, info: dict) -> np.ndarray:
-        return nominal_voltage(self.controller.act_batch(obs, info).reshape(-1), self.u_max)
-
-    def _augment(self, obs: np.ndarray, u_nom: np.ndarray, c: np.ndarray) -> np.ndarray:
-        return np.column_stack([obs, *self.rule.extra_obs(u_nom, c, self.u_max)]).astype(np.float32)
+    def _augment(self, obs: np.ndarray, nominal: tuple, c: np.ndarray) -> np.ndarray:
+        extra = self.rule.extra_obs(nominal[0], c, self.u_max, nominal[1])
+        return np.column_stack([obs, *extra]).astype(np.float32)
 
     def reset(self) -> np.ndarray:
         obs = super().reset()
         self.controller.reset(self.venv)
         self._c[:] = 0.0
-        self._u_nom = self._nominal(obs, self.last_info)
-        return self._augment(obs, self._u_nom, self._c)
+        self._u_nom, self._du = self.controller.act_batch(obs, self.last_info)
+        return self._augment(obs, (self._u_nom, self._du), self._c)
 
     def _plant_step(self, a: np.ndarray) -> tuple:
         n = self.num_envs
@@ -79,9 +79,11 @@ class ResidualVecEnv(PMASB3VecEnv):
         total, count = np.zeros(n), np.zeros(n)
         final_obs = np.full(n, None, dtype=object)
         reasons = np.full(n, None, dtype=object)
-        u_nom = self._u_nom
+        u_nom, du = self._u_nom, self._du
         for _ in range(self.hold):
-            u = np.clip(u_nom + c, -self.u_max, self.u_max).reshape(n, 1)
+            # float32, as the single env's action space holds the voltage (ResidualWrapper)
+            u = np.clip(self.rule.voltage(u_nom, c, du), -self.u_max, self.u_max)
+            u = u.astype(np.float32).reshape(n, 1)
             obs, r, te, tr, info = self.venv.step(u)
             live = ~done
             total += np.where(live, r, 0.0)
@@ -92,7 +94,7 @@ class ResidualVecEnv(PMASB3VecEnv):
                 fin = take_info(info["final_info"], ix)
                 last = np.stack([info["final_obs"][i] for i in ix])
                 with np.errstate(all="ignore"):  # a non-finite final state: its voltage counts as 0
-                    aug = self._augment(last, self._nominal(last, fin), c[ix])
+                    aug = self._augment(last, self.controller.act_batch(last, fin), c[ix])
                 for j, i in enumerate(ix):
                     final_obs[i] = aug[j]
                 if "termination_reason" in fin:
@@ -101,9 +103,9 @@ class ResidualVecEnv(PMASB3VecEnv):
                 trunc |= tr & live
                 done |= ended
                 c = np.where(ended, 0.0, c)  # the next episode starts without a correction
-            u_nom = self._nominal(obs, info)
-        self._c, self._u_nom = c, u_nom
+            u_nom, du = self.controller.act_batch(obs, info)
+        self._c, self._u_nom, self._du = c, u_nom, du
         out = {"final_obs": final_obs, "final_info": {"termination_reason": reasons}}
         for key in self.info_keys:
             out[key] = info[key]
-        return self._augment(obs, u_nom, c), total / count - charge, term, trunc, out
+        return self._augment(obs, (u_nom, du), c), total / count - charge, term, trunc, out

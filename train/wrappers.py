@@ -19,7 +19,7 @@ import numpy as np
 from gymnasium import spaces
 
 from pma_gym.validation import steps_per_period
-from train.residual import ResidualRule, nominal_controller, nominal_voltage
+from train.residual import NominalVoltages, ResidualRule, nominal_controller
 
 
 class ResidualWrapper(gym.Wrapper):
@@ -37,18 +37,20 @@ class ResidualWrapper(gym.Wrapper):
         super().__init__(env)
         if not (isinstance(hold, int) and hold >= 1):
             raise ValueError(f"hold = {hold!r} is not allowed; it must be an integer >= 1")
-        self.controller, self.hold = controller, int(hold)
+        self.hold = int(hold)
         self.rule = rule or ResidualRule()
+        self.controller = NominalVoltages(controller, self.rule)
         self.u_max = float(env.unwrapped.u_max)
         self.period = self.hold * float(env.unwrapped.dt)
         self.action_space = spaces.Box(-1.0, 1.0, (1,), dtype=np.float32)
         self.observation_space = self.rule.observation_space(env.observation_space)
-        self._u_nom, self._c = 0.0, 0.0
+        self._u_nom, self._du, self._c = 0.0, 0.0, 0.0
 
     def _augment(self, obs: np.ndarray, info: dict) -> np.ndarray:
         with np.errstate(invalid="ignore"):  # NaN only at a non-finite final state: read as 0 V
-            self._u_nom = float(nominal_voltage(self.controller.act(obs, info)[0], self.u_max))
-        return np.append(obs, self.rule.extra_obs(self._u_nom, self._c, self.u_max)).astype(np.float32)
+            self._u_nom, self._du = self.controller.act(obs, info)
+        extra = self.rule.extra_obs(self._u_nom, self._c, self.u_max, self._du)
+        return np.append(obs, extra).astype(np.float32)
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         obs, info = self.env.reset(seed=seed, options=options)
@@ -62,7 +64,8 @@ class ResidualWrapper(gym.Wrapper):
         charge, self._c = float(self.rule.change_charge(self._c, c)), c
         total, n = 0.0, 0
         for _ in range(self.hold):
-            u = np.array([np.clip(self._u_nom + self._c, -self.u_max, self.u_max)], dtype=np.float32)
+            u = np.clip(self.rule.voltage(self._u_nom, self._c, self._du), -self.u_max, self.u_max)
+            u = np.array([u], dtype=np.float32)
             obs, r, terminated, truncated, info = self.env.step(u)
             out = self._augment(obs, info)  # the controller acts once per inner (1 ms) step
             total, n = total + r, n + 1
