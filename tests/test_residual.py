@@ -84,7 +84,16 @@ def test_basis_rule_blends_the_two_controllers_voltages():
     assert ResidualRule(scale=1.0).voltage(1.0, 0.25, 3.0) == 1.25  # no basis: du plays no part
 
 
-@pytest.mark.parametrize("action, poles", [(1.0, (-35.0,) * 3), (0.0, (-25.0,) * 3)],
+def test_basis_rule_maps_the_action_onto_a_weight_between_the_controllers():
+    rule = ResidualRule(scale=1.0, basis=(-35.0,) * 3)
+    np.testing.assert_array_equal(rule.next_correction(0.3, np.array([-2.0, -1.0, 0.0, 0.5, 1.0]), 0.01),
+                                  [0.0, 0.0, 0.5, 0.75, 1.0])
+    rate = ResidualRule(scale=1.0, rate=20.0, basis=(-35.0,) * 3)  # at most 0.2 per 10 ms, within [0, 1]
+    np.testing.assert_allclose(rate.next_correction(np.array([0.1, 0.9]), np.array([-1.0, 1.0]), 0.01),
+                               [0.0, 1.0])
+
+
+@pytest.mark.parametrize("action, poles", [(1.0, (-35.0,) * 3), (-1.0, (-25.0,) * 3)],
                          ids=["full-weight-is-the-basis", "zero-weight-is-the-nominal"])
 def test_basis_rule_at_a_held_weight_is_a_flatness_controller(action, poles):
     """Weight 1 is the flatness controller with the basis poles, weight 0 the nominal one."""

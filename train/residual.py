@@ -19,7 +19,8 @@ With a rate or a band the observation gains c / scale, which is then part of the
 ``basis`` (a triple pole, 1/s) makes the correction a blend weight instead of a voltage: a second
 flatness controller with the same (nominal) knowledge and these faster poles acts beside the
 nominal one, and U = U_nominal + (c / scale) * (U_basis - U_nominal), recomputed at every plant
-step while c is held. c = 0 is the nominal controller, c = scale the faster one. A fixed fast pole
+step while c is held. c = 0 is the nominal controller, c = scale the faster one, and c stays in
+[0, scale] (the direct rule: c = scale * (a + 1) / 2). A fixed fast pole
 tracks a moving reference far better but chatters in stick on a constant set point; the blend lets
 the agent choose between them from the state. The observation then gains (U_basis - U_nominal) /
 u_max and c / scale.
@@ -108,11 +109,18 @@ class ResidualRule:
         """The correction [V] held for the next control period, from the held one ``c`` and the
         action ``a`` (clipped to [-1, 1]); any batch shape."""
         a = np.clip(a, -1.0, 1.0)
+        low = self.low
         if self.rate is None:
-            target = self.scale * a
+            target = self.scale * a if self.basis is None else self.scale * (a + 1.0) / 2.0
             return target if not self.band else np.where(np.abs(target - c) > self.band, target, c)
         push = np.maximum(np.abs(a) - self.deadband, 0.0) / (1.0 - self.deadband)
-        return np.clip(c + np.sign(a) * push * self.rate * period, -self.scale, self.scale)
+        return np.clip(c + np.sign(a) * push * self.rate * period, low, self.scale)
+
+    @property
+    def low(self) -> float:
+        """The correction's lower bound: -scale, or 0 with a basis (a weight between the two
+        controllers, never past the nominal one away from the basis)."""
+        return 0.0 if self.basis is not None else -self.scale
 
     def change_charge(self, c_old: Any, c_new: Any) -> Any:
         """What moving the correction from ``c_old`` to ``c_new`` costs in training reward."""
