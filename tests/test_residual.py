@@ -22,7 +22,7 @@ from train.wrappers import make_env  # noqa: E402
 DIRECT = {"scale": 1.0, "nominal": {"ms": 0.75}}
 RATE = {"scale": 1.0, "rate": 20.0, "deadband": 0.1, "change_weight": 0.05, "nominal": {"ms": 0.75}}
 BAND = {"scale": 1.0, "band": 0.1, "nominal": {"ms": 0.75}}
-BASIS = {"scale": 1.0, "basis": -35.0, "change_weight": 0.05, "nominal": {"ms": 0.75}}
+BASIS = {"scale": 1.0, "basis": -35.0, "change_weight": 0.05, "tv_weight": 0.2, "nominal": {"ms": 0.75}}
 
 
 def test_direct_rule_sets_the_correction_to_scale_times_the_action():
@@ -67,11 +67,45 @@ def test_change_charge_is_the_weighted_total_variation_of_the_correction():
     ({"basis": [-35.0, 0.0, -35.0]}, r"residual basis = \(-35\.0, 0\.0, -35\.0\) .*three negative"),
     ({"basis": [-35.0, -35.0]}, r"residual basis = \(-35\.0, -35\.0\) .*three negative"),
     ({"scal": 1.0}, r"\['scal'\] are not allowed; valid keys are \['scale', 'nominal', 'rate', "
-                    r"'deadband', 'band', 'change_weight', 'basis'\]"),
+                    r"'deadband', 'band', 'change_weight', 'basis', 'tv_weight'\]"),
+    ({"tv_weight": -1.0}, r"residual tv_weight = -1\.0 .*>= 0"),
 ])
 def test_bad_residual_settings_are_refused_by_name(settings, match):
     with pytest.raises(ValueError, match=match):
         ResidualRule.from_config(settings)
+
+
+def test_tv_charge_is_the_voltage_total_variation_over_u_max():
+    rule = ResidualRule(scale=1.0, tv_weight=0.5)
+    np.testing.assert_allclose(rule.tv_charge(np.array([0.0, 2.0]), 5.0), [0.0, 0.5 * 2.0 / 5.0])
+
+
+def test_training_reward_of_a_residual_step_is_the_mean_plant_reward_less_both_charges():
+    """Hand sum over one agent step: the plant's rewards (the env's own, stepped with the same
+    voltages) averaged, less change_weight * |dc| / scale and tv_weight * sum |dU| / u_max."""
+    res = {**BASIS, "change_weight": 0.3, "tv_weight": 0.7}
+    env = make_env("pma_gym/PMAJoint-v0", "thesis-7", 0.01, res)
+    plain = gym.make("pma_gym/PMAJoint-v0", scenario="thesis-7")
+    env.reset(seed=0)
+    plain.reset(seed=0)
+    _, r0, *_ = env.step(np.full(1, -1.0))  # weight 0: the nominal controller, no change of c
+    ctrl = FlatnessController("joint", knowledge="nominal", params=PMAParams(ms=0.75))
+    basis = FlatnessController("joint", poles=(-35.0,) * 3, knowledge="nominal", params=PMAParams(ms=0.75))
+    ctrl.reset(plain)
+    basis.reset(plain)
+    obs, info = plain.reset(seed=0)
+    us, rs = [], []
+    for k in range(20):  # the first agent step at weight 0, the second at weight 1
+        un, ub = float(ctrl.act(obs, info)[0]), float(basis.act(obs, info)[0])
+        u = np.float32(np.clip(un if k < 10 else ub, -5, 5))
+        obs, r, *_, info = plain.step(np.array([u]))
+        us.append(float(u))
+        rs.append(r)
+    _, r1, *_ = env.step(np.full(1, 1.0))
+    tv0 = np.abs(np.diff(us[:10])).sum()  # the episode's first U is free
+    tv1 = np.abs(np.diff(us[9:20])).sum()
+    assert r0 == pytest.approx(np.mean(rs[:10]) - 0.7 * tv0 / 5.0, rel=1e-6)
+    assert r1 == pytest.approx(np.mean(rs[10:]) - 0.3 * 1.0 - 0.7 * tv1 / 5.0, rel=1e-6)
 
 
 def test_basis_rule_blends_the_two_controllers_voltages():

@@ -29,6 +29,9 @@ u_max and c / scale.
 is the mean of the plant's rewards over the hold minus change_weight * |c_new - c| / scale. The
 charge is the correction's total variation, the measure of a jittery voltage, so a change has to
 pay for itself in tracking error; dithering (a correction that moves every step) never does.
+``tv_weight`` charges the voltage itself: tv_weight * (total variation of U over the hold) / u_max,
+the first U of an episode free. With a basis it is what makes the faster controller's chatter in
+stick cost something, where the squared tracking error of a held load hardly differs.
 
 Either way the observation gains U_nominal / u_max.
 """
@@ -41,7 +44,7 @@ from typing import Any
 import numpy as np
 from gymnasium import spaces
 
-KEYS = ("scale", "nominal", "rate", "deadband", "band", "change_weight", "basis")
+KEYS = ("scale", "nominal", "rate", "deadband", "band", "change_weight", "basis", "tv_weight")
 
 
 @dataclass(frozen=True)
@@ -54,6 +57,7 @@ class ResidualRule:
     band: float = 0.0  # V: the direct rule keeps the correction while scale*a is this close to it
     change_weight: float = 0.0  # training reward charge per unit |change of c| / scale
     basis: tuple[float, float, float] | None = None  # 1/s: poles of the controller c blends toward
+    tv_weight: float = 0.0  # training reward charge per unit total variation of U over the hold / u_max
 
     def __post_init__(self) -> None:
         if not (np.isfinite(self.scale) and self.scale > 0):
@@ -72,6 +76,9 @@ class ResidualRule:
             raise ValueError("residual band is for the direct rule; a rate rule holds with its deadband")
         if not (np.isfinite(self.change_weight) and self.change_weight >= 0):
             raise ValueError(f"residual change_weight = {self.change_weight!r} is not allowed; it must be a "
+                             "number >= 0")
+        if not (np.isfinite(self.tv_weight) and self.tv_weight >= 0):
+            raise ValueError(f"residual tv_weight = {self.tv_weight!r} is not allowed; it must be a "
                              "number >= 0")
         if self.basis is not None and not (len(self.basis) == 3 and all(
                 isinstance(v, (int, float)) and np.isfinite(v) and v < 0 for v in self.basis)):
@@ -93,7 +100,8 @@ class ResidualRule:
             basis = tuple(basis) * 3 if len(basis) == 1 else tuple(basis)
         return cls(scale=float(residual.get("scale", 2.0)), rate=None if rate is None else float(rate),
                    deadband=float(residual.get("deadband", 0.0)), band=float(residual.get("band", 0.0)),
-                   change_weight=float(residual.get("change_weight", 0.0)), basis=basis)
+                   change_weight=float(residual.get("change_weight", 0.0)), basis=basis,
+                   tv_weight=float(residual.get("tv_weight", 0.0)))
 
     @property
     def n_extra(self) -> int:
@@ -125,6 +133,10 @@ class ResidualRule:
     def change_charge(self, c_old: Any, c_new: Any) -> Any:
         """What moving the correction from ``c_old`` to ``c_new`` costs in training reward."""
         return self.change_weight * np.abs(np.asarray(c_new) - c_old) / self.scale
+
+    def tv_charge(self, tv: Any, u_max: float) -> Any:
+        """What a total variation ``tv`` [V] of U over one hold costs in training reward."""
+        return self.tv_weight * np.asarray(tv) / u_max
 
     def observation_space(self, inner: spaces.Box) -> spaces.Box:
         """The plant's observation space with the rule's entries (in [-1, 1]) appended."""

@@ -59,6 +59,7 @@ class ResidualVecEnv(PMASB3VecEnv):
         self._c = np.zeros(self.num_envs)
         self._u_nom = np.zeros(self.num_envs)
         self._du: Any = 0.0
+        self._u_last = np.full(self.num_envs, np.nan)  # the last U applied (NaN at an episode's start)
 
     def _augment(self, obs: np.ndarray, nominal: tuple, c: np.ndarray) -> np.ndarray:
         extra = self.rule.extra_obs(nominal[0], c, self.u_max, nominal[1])
@@ -68,6 +69,7 @@ class ResidualVecEnv(PMASB3VecEnv):
         obs = super().reset()
         self.controller.reset(self.venv)
         self._c[:] = 0.0
+        self._u_last[:] = np.nan
         self._u_nom, self._du = self.controller.act_batch(obs, self.last_info)
         return self._augment(obs, (self._u_nom, self._du), self._c)
 
@@ -76,7 +78,7 @@ class ResidualVecEnv(PMASB3VecEnv):
         c = self.rule.next_correction(self._c, a.reshape(n).astype(float), self.period)
         charge = self.rule.change_charge(self._c, c)
         done, term, trunc = (np.zeros(n, dtype=bool) for _ in range(3))
-        total, count = np.zeros(n), np.zeros(n)
+        total, count, tv = np.zeros(n), np.zeros(n), np.zeros(n)
         final_obs = np.full(n, None, dtype=object)
         reasons = np.full(n, None, dtype=object)
         u_nom, du = self._u_nom, self._du
@@ -87,6 +89,9 @@ class ResidualVecEnv(PMASB3VecEnv):
             obs, r, te, tr, info = self.venv.step(u)
             live = ~done
             total += np.where(live, r, 0.0)
+            step_tv = np.abs(u[:, 0] - self._u_last)
+            tv += np.where(live & ~np.isnan(step_tv), step_tv, 0.0)
+            self._u_last = np.where(live, u[:, 0], np.nan)  # after an end the next episode starts afresh
             count += live
             ended = (te | tr) & live
             if ended.any():
@@ -108,4 +113,5 @@ class ResidualVecEnv(PMASB3VecEnv):
         out = {"final_obs": final_obs, "final_info": {"termination_reason": reasons}}
         for key in self.info_keys:
             out[key] = info[key]
-        return self._augment(obs, (u_nom, du), c), total / count - charge, term, trunc, out
+        reward = total / count - charge - self.rule.tv_charge(tv, self.u_max)
+        return self._augment(obs, (u_nom, du), c), reward, term, trunc, out

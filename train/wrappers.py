@@ -45,6 +45,7 @@ class ResidualWrapper(gym.Wrapper):
         self.action_space = spaces.Box(-1.0, 1.0, (1,), dtype=np.float32)
         self.observation_space = self.rule.observation_space(env.observation_space)
         self._u_nom, self._du, self._c = 0.0, 0.0, 0.0
+        self._u_last: float | None = None  # the last U applied (None at an episode's start)
 
     def _augment(self, obs: np.ndarray, info: dict) -> np.ndarray:
         with np.errstate(invalid="ignore"):  # NaN only at a non-finite final state: read as 0 V
@@ -55,23 +56,26 @@ class ResidualWrapper(gym.Wrapper):
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         obs, info = self.env.reset(seed=seed, options=options)
         self.controller.reset(self.env.unwrapped)
-        self._c = 0.0
+        self._c, self._u_last = 0.0, None
         return self._augment(obs, info), info
 
     def step(self, action: Any):
         a = float(np.asarray(action, dtype=float).reshape(-1)[0])
         c = float(self.rule.next_correction(self._c, a, self.period))
         charge, self._c = float(self.rule.change_charge(self._c, c)), c
-        total, n = 0.0, 0
+        total, n, tv = 0.0, 0, 0.0
         for _ in range(self.hold):
             u = np.clip(self.rule.voltage(self._u_nom, self._c, self._du), -self.u_max, self.u_max)
             u = np.array([u], dtype=np.float32)
+            tv += 0.0 if self._u_last is None else abs(float(u[0]) - self._u_last)
+            self._u_last = float(u[0])
             obs, r, terminated, truncated, info = self.env.step(u)
             out = self._augment(obs, info)  # the controller acts once per inner (1 ms) step
             total, n = total + r, n + 1
             if terminated or truncated:
                 break
-        return out, total / n - charge, terminated, truncated, info
+        reward = total / n - charge - float(self.rule.tv_charge(tv, self.u_max))
+        return out, reward, terminated, truncated, info
 
 
 def make_env(
