@@ -17,7 +17,7 @@ import sys
 import numpy as np
 
 from pma_gym.apps import baseline_specs
-from pma_gym.apps.benchmark import run_one, resolve
+from pma_gym.apps.benchmark import resolve, run_one
 from pma_gym.plants import PLANTS
 from train.residual import NominalVoltages, ResidualRule, nominal_controller
 
@@ -71,9 +71,16 @@ def main(pole: float = -35.0, band: float = 0.02) -> None:
         tv = [r[s][1] / nominal[s][1] for s in ("thesis-8", "thesis-9", "thesis-11")]
         o8 = r["thesis-8"][0] / oracle["thesis-8"][0]
         ends = sum(r[s][2] for s in SCENARIOS)
-        met = all(ratio[s] < 1 for s in SCENARIOS if s != "thesis-8") and o8 <= 2 and max(tv) <= 3 and not ends
+        below = all(ratio[s] < 1 for s in SCENARIOS if s != "thesis-8")
+        met = below and o8 <= 2 and max(tv) <= 3 and not ends
         print(f"| {label} | {', '.join(f'{ratio[s]:.2f}' for s in SCENARIOS)} | {o8:.2f} | "
               f"{', '.join(f'{v:.1f}' for v in tv)} | {ends} | {'all met' if met else 'not all'} |")
+    for name in ("thesis-9", "thesis-11"):  # where the nominal controller's error comes from
+        scenario = resolve(name, 0)
+        _, traj = run_one(baseline_specs.build("flatness-nominal", scenario), scenario, 0)
+        at = {t: traj.error[np.searchsorted(traj.t, t) - 1] for t in (1.0, 3.0, 5.99, 9.0)}
+        print(f"nominal controller on {name}: error "
+              + ", ".join(f"{v * 1e3:.2f} mrad at {t:g} s" for t, v in at.items()))
 
 
 if __name__ == "__main__":

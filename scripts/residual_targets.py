@@ -2,8 +2,10 @@
 the oracle flatness controllers' per thesis joint scenario, and the total variation of U over the
 nominal controller's on the constant set points (thesis-8, 9, 11).
 
-Usage: python scripts/residual_targets.py [RUNS_CSV] [AGENT]
-(default: docs/benchmark/runs.csv joint-ppo-residual)
+Usage: python scripts/residual_targets.py [RUNS_CSV] [AGENT ...]
+(default: docs/benchmark/runs.csv joint-ppo-residual). One agent: a row per scenario. Several (the
+seeds of a configuration): a row per agent with whether it meets every target, and a last row with
+the mean over the agents per scenario.
 """
 
 from __future__ import annotations
@@ -11,18 +13,47 @@ from __future__ import annotations
 import csv
 import sys
 
+KEY = "rms_error_from_0.5s"
+SCENARIOS = [f"thesis-{k}" for k in range(6, 16)]
+HOLDS = ("thesis-8", "thesis-9", "thesis-11")
 
-def main(path: str = "docs/benchmark/runs.csv", agent: str = "joint-ppo-residual") -> None:
-    g = {(r["policy"], r["scenario"]): r for r in csv.DictReader(open(path))}
-    key = "rms_error_from_0.5s"
-    print("| scenario | RMS / nominal's | RMS / oracle's | total variation of U / nominal's |")
-    print("|---|---|---|---|")
-    for k in range(6, 16):
-        s = f"thesis-{k}"
+
+def figures(g: dict, agent: str) -> dict:
+    """Per scenario: (RMS / nominal's, RMS / oracle's, TV of U / nominal's, ended early)."""
+    out = {}
+    for s in SCENARIOS:
         a, n, o = (g[(p, s)] for p in (agent, "flatness-nominal", "flatness-oracle"))
-        tv = float(a["total_variation_u"]) / float(n["total_variation_u"])
-        rn, ro = float(a[key]) / float(n[key]), float(a[key]) / float(o[key])
-        print(f"| {s} | {rn:.2f} | {ro:.2f} | {tv:.1f} |")
+        out[s] = (float(a[KEY]) / float(n[KEY]), float(a[KEY]) / float(o[KEY]),
+                  float(a["total_variation_u"]) / float(n["total_variation_u"]), float(a["terminated"]) > 0)
+    return out
+
+
+def met(f: dict) -> bool:
+    below = all(f[s][0] < 1 for s in SCENARIOS if s != "thesis-8")
+    smooth = all(f[s][2] <= 3 for s in HOLDS)
+    return below and f["thesis-8"][1] <= 2 and smooth and not any(v[3] for v in f.values())
+
+
+def main(path: str = "docs/benchmark/runs.csv", *agents: str) -> None:
+    g = {(r["policy"], r["scenario"]): r for r in csv.DictReader(open(path))}
+    agents = agents or ("joint-ppo-residual",)
+    if len(agents) == 1:
+        print("| scenario | RMS / nominal's | RMS / oracle's | total variation of U / nominal's |")
+        print("|---|---|---|---|")
+        for s, (rn, ro, tv, _) in figures(g, agents[0]).items():
+            print(f"| {s} | {rn:.2f} | {ro:.2f} | {tv:.1f} |")
+        return
+    short = [s.removeprefix("thesis-") for s in SCENARIOS if s != "thesis-8"]
+    print(f"| agent | RMS / nominal's on thesis-{', '.join(short)} | thesis-8 / oracle | "
+          "TV of U / nominal's on 8, 9, 11 | early ends | every target |")
+    print("|---|---|---|---|---|---|")
+    rows = {a: figures(g, a) for a in agents}
+    mean = {s: tuple(sum(rows[a][s][i] for a in agents) / len(agents) for i in range(3))
+            + (any(rows[a][s][3] for a in agents),) for s in SCENARIOS}
+    for name, f in [*rows.items(), (f"mean of the {len(agents)}", mean)]:
+        print(f"| {name} | {', '.join(f'{f[s][0]:.2f}' for s in SCENARIOS if s != 'thesis-8')} | "
+              f"{f['thesis-8'][1]:.2f} | {', '.join(f'{f[s][2]:.1f}' for s in HOLDS)} | "
+              f"{sum(v[3] for v in f.values())} | {'met' if met(f) else 'not met'} |")
 
 
 if __name__ == "__main__":

@@ -9,7 +9,11 @@ cd "$(dirname "$0")/.."
 PMA=${PMA:-pma-gym}
 # the seed sets of scripts/seeds.sh: OUT folder -> results/NAME-seedK
 SETS=${SETS:-"out/seeds/joint-ppo-n256:joint-ppo-n256 out/seeds/joint-ppo-n256-4M:joint-ppo-n256-4M
-  out/seeds/joint-ppo-residual:joint-ppo-residual-cw out/seeds/joint-ppo-residual-early:joint-ppo-residual-cw-16k"}
+  out/seeds/joint-ppo-residual:joint-ppo-residual-cw out/seeds/joint-ppo-residual-early:joint-ppo-residual-cw-16k
+  out/seeds/joint-ppo-residual-basis-tv:joint-ppo-residual-basis"}
+# sets whose final models are benchmarked too, as results/NAME-final-seedK (the best model by the
+# evaluation reward need not be the one that meets the targets)
+FINAL_SETS=${FINAL_SETS:-"out/seeds/joint-ppo-residual-basis-tv:joint-ppo-residual-basis"}
 
 sweeps() {  # 12 Optuna trials each on 4 of the agents' evaluation episodes (the 10 ms pair first, the
             # 1 ms three in a later session)
@@ -25,16 +29,20 @@ sweeps() {  # 12 Optuna trials each on 4 of the agents' evaluation episodes (the
   done
 }
 
-copy() {  # the trained seeds, without the final model, checkpoints and TensorBoard logs
+copy_sets() {  # SETS SUFFIX MODEL STATS: each seed's MODEL and STATS -> results/NAME${SUFFIX}-seedK/
   shopt -s nullglob  # a set whose folder is not here is skipped
-  for set in $SETS; do
+  for set in $1; do
     for d in "${set%%:*}"/seed*/; do
-      s=$(basename "$d")
-      mkdir -p "results/${set##*:}-$s"
-      cp "$d"/best_model.zip "$d"/vecnormalize_best.json "$d"/config.yml "$d"/evaluations.npz \
-        "results/${set##*:}-$s/"
+      local dest="results/${set##*:}$2-$(basename "$d")"
+      mkdir -p "$dest"
+      cp "$d/$3" "$d/$4" "$d"/config.yml "$d"/evaluations.npz "$dest/"
     done
   done
+}
+
+copy() {  # the trained seeds' best models (and of FINAL_SETS the final ones), without checkpoints
+  copy_sets "$SETS" "" best_model.zip vecnormalize_best.json
+  copy_sets "$FINAL_SETS" -final model.zip vecnormalize.json
 }
 
 benchmark() {
@@ -42,6 +50,7 @@ benchmark() {
               sticky-steps mismatch-mass-heavy mismatch-mass-light mismatch-ps-high mismatch-ps-low)
   nice -n 10 $PMA benchmark --agent results/joint-ppo-n256-seed* results/joint-ppo-n256-4M-seed* \
                 results/joint-ppo-residual-cw-seed* results/joint-ppo-residual-cw-16k-seed* \
+                results/joint-ppo-residual-basis-seed* results/joint-ppo-residual-basis-final-seed* \
     --baselines flatness-oracle flatness-nominal pid flatness-oracle@10ms flatness-nominal@10ms pid@10ms \
                 results/sweeps/flatness-nominal-10ms-tuned results/sweeps/pid-10ms-tuned \
                 results/sweeps/flatness-nominal-1ms-tuned results/sweeps/pid-1ms-tuned \
@@ -62,7 +71,7 @@ for d in sorted(Path("results").glob("joint-ppo-*-seed*")):
         w.writeheader()
         w.writerows(mine)
 PY
-  python scripts/training_table.py results | grep -E "^\|( agent |---| joint-ppo-n256| joint-ppo-residual-cw)" \
+  python scripts/training_table.py results | grep -E "^\|( agent |---| joint-ppo-n256| joint-ppo-residual-cw| joint-ppo-residual-basis)" \
     > docs/benchmark/seeds/training.md
 }
 

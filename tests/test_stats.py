@@ -73,6 +73,14 @@ def test_seed_groups_and_report(tmp_path):
         folders.append(str(d))
     groups = stats.seed_groups(folders)
     assert groups == {"cfg": ["cfg-seed0", "cfg-seed1"]}
+    for name in ("cfg-final-seed0", "cfg-final-seed1"):  # the same settings, final models only
+        d = tmp_path / name
+        d.mkdir()
+        (d / "config.yml").write_text((tmp_path / "cfg-seed0" / "config.yml").read_text())
+        (d / "model.zip").write_bytes(b"")
+    finals = [str(tmp_path / n) for n in ("cfg-final-seed0", "cfg-final-seed1")]
+    assert stats.seed_groups(folders + finals) == {"cfg": ["cfg-seed0", "cfg-seed1"],
+                                                   "cfg-final": ["cfg-final-seed0", "cfg-final-seed1"]}
     rows = _rows({"flatness-nominal": {"a": 0.01, "b": 0.01}, "flatness-oracle": {"a": 0.01, "b": 0.02},
                   "cfg-seed0": {"a": 0.02, "b": 0.01}, "cfg-seed1": {"a": 0.01, "b": 0.02}})
     md = stats.report(rows, groups, ["flatness-oracle", "flatness-nominal"], ["a", "b"], out=tmp_path)

@@ -144,7 +144,9 @@ def performance_profile(scores: Mapping[str, np.ndarray], taus: np.ndarray, reps
 
 def seed_groups(folders: Sequence[str]) -> dict[str, list[str]]:
     """Agent folders that differ only in the training seed -> {configuration name: [labels]}, for
-    configurations with at least two seeds. The name drops a trailing ``seedN`` / ``-seedN``."""
+    configurations with at least two seeds. The name drops a trailing ``seedN`` / ``-seedN``.
+    Folders of the same training settings holding the best model (``best_model.zip``) and holding
+    only the final one are two configurations: the two checkpoints are not seeds of one."""
     import yaml
 
     from train.agent import load_config
@@ -153,8 +155,9 @@ def seed_groups(folders: Sequence[str]) -> dict[str, list[str]]:
     names: dict[str, str] = {}
     for f in folders:
         cfg = load_config(f)
-        key = yaml.safe_dump({k: cfg.get(k) for k in ("algo", "env_id", "residual", "hyperparams")},
-                             sort_keys=True)
+        settings = {k: cfg.get(k) for k in ("algo", "env_id", "residual", "hyperparams")}
+        settings["best model"] = (Path(f) / "best_model.zip").is_file()
+        key = yaml.safe_dump(settings, sort_keys=True)
         label = Path(f).name
         groups.setdefault(key, []).append(label)
         stem = re.sub(r"[-_]?seed\d+$", "", label) or Path(f).resolve().parent.name

@@ -23,10 +23,11 @@ pma_gym/PMAJoint-v0: &joint
   ent_coef: 0.0
   max_grad_norm: 0.5
   policy_kwargs: {net_arch: [128, 128], log_std_init: -1.0}
-  # the residual agent (train/residual.py): a weight in [-1, 1] that blends the nominal flatness
-  # controller toward the same controller with a triple pole at -35 1/s, charged 0.2 per unit of
-  # change in training; it trains on the batched residual env, 64 plants, 10 epochs per rollout
-  residual: {scale: 1.0, basis: -35.0, change_weight: 0.2, nominal: {ms: 0.75}}
+  # the residual agent (train/residual.py): a weight in [0, 1] that blends the nominal flatness
+  # controller toward the same controller with a triple pole at -35 1/s; training charges 0.2 per
+  # unit change of the weight and 0.2 per u_max of the voltage's total variation; it trains on the
+  # batched residual env, 64 plants, 10 epochs per rollout
+  residual: {scale: 1.0, basis: -35.0, change_weight: 0.2, tv_weight: 0.2, nominal: {ms: 0.75}}
   residual_overrides: {n_envs: 64, n_steps: 64, batch_size: 256, n_epochs: 10}
 
 pma_gym/PMALength-v0:
