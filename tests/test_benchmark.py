@@ -1,7 +1,7 @@
 """The benchmark's scenario suite, aggregation, tables and command.
 
 The metric definitions themselves are tested in test_metrics.py; here: held-out scenarios have the
-magnitudes the issue asks for, the aggregation over seeds and the best-per-column marking give
+magnitudes they are specified with, the aggregation over seeds and the best-per-column marking give
 hand-computed values, and the command writes its files.
 """
 

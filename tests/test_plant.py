@@ -88,7 +88,7 @@ def test_thesis_open_loop_step():
     first_move = [int(np.argmax(tr[:, 1] < Z0)) for tr in (visc, karn)]
     assert first_move[1] > first_move[0]
     assert karn[-1, 1] > visc[-1, 1]
-    # the figures of the issue: 1 kg viscous passes 0.0594 m at 0.25 s, Karnopp 0.0649 m
+    # the reference figures: 1 kg viscous passes 0.0594 m at 0.25 s, Karnopp 0.0649 m
     assert visc[250, 1] == pytest.approx(0.0594, abs=2e-4)
     assert karn[250, 1] == pytest.approx(0.0649, abs=2e-4)
 
