@@ -15,13 +15,13 @@ from __future__ import annotations
 import sys
 
 import numpy as np
+from residual_targets import HOLDS, SCENARIOS, figures, met  # the residual targets, checked once
 
 from pma_gym.apps import baseline_specs
 from pma_gym.apps.benchmark import resolve, run_one
 from pma_gym.plants import PLANTS
 from train.residual import NominalVoltages, ResidualRule, nominal_controller
 
-SCENARIOS = [f"thesis-{k}" for k in range(6, 16)]
 ERROR_SCALE = PLANTS["joint"].output_scale[5]  # the observation's error entry is error / this
 HOLD = 10  # plant steps of 1 ms per agent step
 
@@ -54,7 +54,7 @@ def evaluate(make) -> dict:
     for name in SCENARIOS:
         scenario = resolve(name, 0)
         row, _ = run_one(make(scenario), scenario, 0)
-        out[name] = (row["rms_error_from_0.5s"], row["total_variation_u"], bool(row["terminated"]))
+        out[name] = row
     return out
 
 
@@ -67,14 +67,10 @@ def main(pole: float = -35.0, band: float = 0.02) -> None:
     print("|---|---|---|---|---|---|")
     for label, w in (("0 (nominal)", 0.0), ("1 (basis alone)", 1.0), ("schedule", None)):
         r = evaluate(lambda s, w=w: Schedule(pole, band, w))
-        ratio = {s: r[s][0] / nominal[s][0] for s in SCENARIOS}
-        tv = [r[s][1] / nominal[s][1] for s in ("thesis-8", "thesis-9", "thesis-11")]
-        o8 = r["thesis-8"][0] / oracle["thesis-8"][0]
-        ends = sum(r[s][2] for s in SCENARIOS)
-        below = all(ratio[s] < 1 for s in SCENARIOS if s != "thesis-8")
-        met = below and o8 <= 2 and max(tv) <= 3 and not ends
-        print(f"| {label} | {', '.join(f'{ratio[s]:.2f}' for s in SCENARIOS)} | {o8:.2f} | "
-              f"{', '.join(f'{v:.1f}' for v in tv)} | {ends} | {'all met' if met else 'not all'} |")
+        f = figures(r, nominal, oracle)
+        print(f"| {label} | {', '.join(f'{f[s][0]:.2f}' for s in SCENARIOS)} | {f['thesis-8'][1]:.2f} | "
+              f"{', '.join(f'{f[s][2]:.1f}' for s in HOLDS)} | {sum(v[3] for v in f.values())} | "
+              f"{'all met' if met(f) else 'not all'} |")
     for name in ("thesis-9", "thesis-11"):  # where the nominal controller's error comes from
         scenario = resolve(name, 0)
         _, traj = run_one(baseline_specs.build("flatness-nominal", scenario), scenario, 0)

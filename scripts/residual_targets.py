@@ -16,22 +16,30 @@ import sys
 KEY = "rms_error_from_0.5s"
 SCENARIOS = [f"thesis-{k}" for k in range(6, 16)]
 HOLDS = ("thesis-8", "thesis-9", "thesis-11")
+BASELINES = ("flatness-nominal", "flatness-oracle")
 
 
-def figures(g: dict, agent: str) -> dict:
-    """Per scenario: (RMS / nominal's, RMS / oracle's, TV of U / nominal's, ended early)."""
+def figures(agent: dict, nominal: dict, oracle: dict) -> dict:
+    """Per scenario: (RMS / nominal's, RMS / oracle's, TV of U / nominal's, ended early), from rows
+    (scenario -> benchmark row, numbers or their CSV text) of the agent and the two controllers."""
     out = {}
     for s in SCENARIOS:
-        a, n, o = (g[(p, s)] for p in (agent, "flatness-nominal", "flatness-oracle"))
+        a, n, o = agent[s], nominal[s], oracle[s]
         out[s] = (float(a[KEY]) / float(n[KEY]), float(a[KEY]) / float(o[KEY]),
                   float(a["total_variation_u"]) / float(n["total_variation_u"]), float(a["terminated"]) > 0)
     return out
 
 
 def met(f: dict) -> bool:
+    """Whether the figures ``f`` meet every residual target."""
     below = all(f[s][0] < 1 for s in SCENARIOS if s != "thesis-8")
     smooth = all(f[s][2] <= 3 for s in HOLDS)
     return below and f["thesis-8"][1] <= 2 and smooth and not any(v[3] for v in f.values())
+
+
+def rows_of(g: dict, policy: str) -> dict:
+    """scenario -> row of ``policy`` in a runs.csv read as {(policy, scenario): row}."""
+    return {s: g[(policy, s)] for s in SCENARIOS}
 
 
 def main(path: str = "docs/benchmark/runs.csv", *agents: str) -> None:
@@ -40,14 +48,14 @@ def main(path: str = "docs/benchmark/runs.csv", *agents: str) -> None:
     if len(agents) == 1:
         print("| scenario | RMS / nominal's | RMS / oracle's | total variation of U / nominal's |")
         print("|---|---|---|---|")
-        for s, (rn, ro, tv, _) in figures(g, agents[0]).items():
+        for s, (rn, ro, tv, _) in figures(*(rows_of(g, p) for p in (agents[0], *BASELINES))).items():
             print(f"| {s} | {rn:.2f} | {ro:.2f} | {tv:.1f} |")
         return
     short = [s.removeprefix("thesis-") for s in SCENARIOS if s != "thesis-8"]
     print(f"| agent | RMS / nominal's on thesis-{', '.join(short)} | thesis-8 / oracle | "
           "TV of U / nominal's on 8, 9, 11 | early ends | every target |")
     print("|---|---|---|---|---|---|")
-    rows = {a: figures(g, a) for a in agents}
+    rows = {a: figures(*(rows_of(g, p) for p in (a, *BASELINES))) for a in agents}
     mean = {s: tuple(sum(rows[a][s][i] for a in agents) / len(agents) for i in range(3))
             + (any(rows[a][s][3] for a in agents),) for s in SCENARIOS}
     for name, f in [*rows.items(), (f"mean of the {len(agents)}", mean)]:

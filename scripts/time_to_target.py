@@ -26,13 +26,10 @@ from pathlib import Path
 
 import numpy as np
 import yaml
+from residual_targets import HOLDS, KEY, SCENARIOS, figures, met  # the residual targets, checked once
 
 from pma_gym.apps.benchmark import run_benchmark
 from pma_gym.apps.stats import iqm
-
-SCENARIOS = [f"thesis-{k}" for k in range(6, 16)]
-CONSTANT = ("thesis-8", "thesis-9", "thesis-11")
-KEY = "rms_error_from_0.5s"
 
 
 def targets(agent: dict, nominal: dict, oracle: dict, residual: bool) -> tuple[bool, str]:
@@ -45,11 +42,10 @@ def targets(agent: dict, nominal: dict, oracle: dict, residual: bool) -> tuple[b
         worst = max(ro, key=ro.get)
         ok = score <= 1.5 and ro[worst] <= 3.0 and ended == 0
         return ok, f"IQM ratio {score:.3g}, worst vs oracle {ro[worst]:.3g} ({worst}), {ended} ended early"
-    above = [s for s in SCENARIOS if s != "thesis-8" and rn[s] >= 1.0]
-    tv = {s: agent[s]["total_variation_u"] / nominal[s]["total_variation_u"] for s in CONSTANT}
-    ok = not above and ro["thesis-8"] <= 2.0 and max(tv.values()) <= 3.0 and ended == 0
-    return ok, (f"not below nominal on {above or 'none'}, thesis-8 {ro['thesis-8']:.3g}x oracle, "
-                f"TV of U {', '.join(f'{tv[s]:.2g}' for s in CONSTANT)}x nominal, {ended} ended early")
+    f = figures(agent, nominal, oracle)
+    above = [s for s in SCENARIOS if s != "thesis-8" and f[s][0] >= 1.0]
+    return met(f), (f"not below nominal on {above or 'none'}, thesis-8 {f['thesis-8'][1]:.3g}x oracle, "
+                    f"TV of U {', '.join(f'{f[s][2]:.2g}' for s in HOLDS)}x nominal, {ended} ended early")
 
 
 def checkpoints(folder: Path) -> list[tuple[int, float, Path, Path | None]]:

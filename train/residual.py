@@ -10,9 +10,9 @@ a in [-1, 1] sets the correction, and is the one rule used in training (``train.
   ``band`` [V] the held correction moves to scale * a only where that differs from it by more than
   the band (hysteresis), so small wanderings of the policy's output leave U alone;
 * ``rate`` [V/s] given: the action moves the correction, c <- clip(c + rate * period * d(a),
-  +-scale), where d(a) is zero for |a| <= ``deadband`` and rises linearly to +-1 at |a| = 1. The
-  correction then changes only where the agent pushes it past the deadband, so a policy that holds
-  still on a constant set point adds no jitter to U.
+  +-scale; [0, scale] with a basis), where d(a) is zero for |a| <= ``deadband`` and rises
+  linearly to +-1 at |a| = 1. The correction then changes only where the agent pushes it past the
+  deadband, so a policy that holds still on a constant set point adds no jitter to U.
 
 With a rate or a band the observation gains c / scale, which is then part of the agent's state.
 

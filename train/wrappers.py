@@ -90,8 +90,8 @@ def make_env(
 
     Plain agents: the env's ``dt`` is the control period and ``substeps`` keep the integration at
     ``sim_dt``; the action is rescaled from [-1, 1] to ±u_max (gymnasium ``RescaleAction``).
-    Residual agents (``residual = {"scale": V, "nominal": {param: value}}``, optionally ``rate`` and
-    ``deadband``: ``train.residual.ResidualRule``): a ``sim_dt`` env under ``ResidualWrapper``.
+    Residual agents (``residual = {"scale": V, "nominal": {param: value}}`` and the other settings of
+    ``train.residual.ResidualRule``): a ``sim_dt`` env under ``ResidualWrapper``.
     """
     import pma_gym  # noqa: F401 - registers the env ids
 
