@@ -15,7 +15,7 @@ from pma_gym.params import PMAParams
 from pma_gym.plants import PLANTS
 
 LENGTH_SCALE = PLANTS["length"].output_scale  # (0.065, 0.015, 0.02, 0.1, 1.0, 0.005)
-WEIGHTS = (1.0, 1e-3, 1e-2)
+WEIGHTS = (1.0, 1e-3, 1e-2, 0.0)  # error^2, effort, rate, |error|
 BACKENDS = ["numpy"] + (["numba"] if fast.HAVE_NUMBA else [])
 
 
@@ -43,6 +43,11 @@ def test_reward_by_hand(backend: str) -> None:
     # terminated with 10 control steps left and penalty 2: 20 more
     assert float(reward(0.005, 5.0, 0.0, True, 10, LENGTH_SCALE, 5.0, WEIGHTS, 2.0)) == pytest.approx(-21.011)
     assert float(reward(0.0, 0.0, 0.0, False, 1, LENGTH_SCALE, 5.0, WEIGHTS, 1.0)) == 0.0
+    # the absolute-error term alone: e = -0.0005 m is 0.1 error scales, so -0.1 (its square, -0.01)
+    only_abs = (0.0, 0.0, 0.0, 1.0)
+    assert float(reward(-0.0005, 0.0, 0.0, False, 1, LENGTH_SCALE, 5.0, only_abs, 1.0)) == pytest.approx(-0.1)
+    assert float(reward(-0.0005, 0.0, 0.0, False, 1, LENGTH_SCALE, 5.0, (1.0, 0, 0, 2.0), 1.0)) == \
+        pytest.approx(-0.21)
 
 
 def _after(backend, p, z, zdot, before, at_reset=False, k=5, n_steps=10):

@@ -415,7 +415,8 @@ def test_vector_env_params_must_be_scalars_and_says_how_to_batch_them():
 
 
 @pytest.mark.parametrize("env_cls", ENVS)
-@pytest.mark.parametrize("name", ["error_weight", "effort_weight", "rate_weight", "termination_penalty"])
+@pytest.mark.parametrize("name", ["error_weight", "effort_weight", "rate_weight", "abs_error_weight",
+                                  "termination_penalty"])
 @pytest.mark.parametrize("value", [-1.0, math.nan, "high"])
 def test_env_reward_weights(env_cls, name, value):
     with raises(name, repr(value), ">= 0"):

@@ -52,6 +52,7 @@ class PMAEnv(gym.Env):
         error_weight: float = 1.0,
         effort_weight: float = 1e-3,
         rate_weight: float = 1e-2,
+        abs_error_weight: float = 0.0,
         termination_penalty: float = 1.0,
         integrator: Any = "rk4",
         render_mode: str | None = None,
@@ -67,7 +68,8 @@ class PMAEnv(gym.Env):
         self.settings = cfg = EnvSettings(
             plant=self.plant_kind, friction=friction, valve=valve, dt=dt, substeps=substeps, u_max=u_max,
             params=params, error_weight=error_weight, effort_weight=effort_weight, rate_weight=rate_weight,
-            termination_penalty=termination_penalty, integrator=integrator, force_law=force_law,
+            abs_error_weight=abs_error_weight, termination_penalty=termination_penalty, integrator=integrator,
+            force_law=force_law,
             sensors=sensors, valve_dynamics=valve_dynamics)
         self.base_params, self.friction_arg = cfg.base_params, friction
         self.valve, self.integrator = valve, integrator

@@ -35,6 +35,7 @@ class EnvSettings:
     error_weight: float = 1.0
     effort_weight: float = 1e-3
     rate_weight: float = 1e-2
+    abs_error_weight: float = 0.0
     termination_penalty: float = 1.0
     integrator: Any = "rk4"
     force_law: Any = "thesis"
@@ -54,7 +55,8 @@ class EnvSettings:
         set_(self, "dt", check_positive("dt", self.dt))
         set_(self, "substeps", check_positive("substeps", self.substeps, integer=True))
         set_(self, "u_max", check_positive("u_max", self.u_max))
-        for name in ("error_weight", "effort_weight", "rate_weight", "termination_penalty"):
+        for name in ("error_weight", "effort_weight", "rate_weight", "abs_error_weight",
+                     "termination_penalty"):
             w = getattr(self, name)
             if isinstance(w, bool) or not (isinstance(w, (int, float)) and np.isfinite(w) and w >= 0):
                 raise ValueError(f"{name} = {w!r} is not allowed; it must be a finite number >= 0")
@@ -92,8 +94,8 @@ class EnvSettings:
         return Plant(load=self.kind.load, force_law=self.law)
 
     @property
-    def weights(self) -> tuple[float, float, float]:
-        return self.error_weight, self.effort_weight, self.rate_weight
+    def weights(self) -> tuple[float, float, float, float]:
+        return self.error_weight, self.effort_weight, self.rate_weight, self.abs_error_weight
 
     def scenario_source(self, scenario: Any) -> Scenario | ScenarioSampler:
         """A scenario name, object or sampler for this plant kind (``None``: the kind's default

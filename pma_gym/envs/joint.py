@@ -41,8 +41,9 @@ class PMAJointEnv(JointMixin, PMAEnv):
 
     ## Rewards
 
-    ``r = -(w_e*(e/0.2)^2 + w_u*(U/u_max)^2 + w_du*((U - U_prev)/u_max)^2)``, ``e = alpha -
-    alpha_d`` in rad, minus ``termination_penalty`` per remaining control step on termination.
+    ``r = -(w_e*(e/0.2)^2 + w_u*(U/u_max)^2 + w_du*((U - U_prev)/u_max)^2 + w_a*|e|/0.2)``,
+    ``e = alpha - alpha_d`` in rad (``w_a``: ``abs_error_weight``, default 0), minus
+    ``termination_penalty`` per remaining control step on termination.
 
     ## Starting State
 

@@ -43,8 +43,9 @@ class PMALengthEnv(PMAEnv):
 
     ## Rewards
 
-    ``r = -(w_e*(e/0.005)^2 + w_u*(U/u_max)^2 + w_du*((U - U_prev)/u_max)^2)`` with
-    ``e = z - z_d`` in m and weights ``error_weight``, ``effort_weight``, ``rate_weight``. On
+    ``r = -(w_e*(e/0.005)^2 + w_u*(U/u_max)^2 + w_du*((U - U_prev)/u_max)^2 + w_a*|e|/0.005)``
+    with ``e = z - z_d`` in m and weights ``error_weight``, ``effort_weight``, ``rate_weight``,
+    ``abs_error_weight`` (default 0). On
     termination ``termination_penalty`` per control step left in the scenario is subtracted, so
     leaving the working range never pays.
 

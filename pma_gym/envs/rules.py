@@ -122,11 +122,14 @@ def reward(
     error: Any, u: Any, u_prev: Any, terminated: Any, steps_left: Any, scale: tuple, u_max: float,
     weights: tuple, penalty: float,
 ) -> Any:
-    """-(w_e*(e/e_scale)^2 + w_u*(U/u_max)^2 + w_du*((U - U_prev)/u_max)^2), and on termination
-    the penalty once per control step left, so that ending early never pays."""
-    w_e, w_u, w_du = weights
+    """-(w_e*(e/e_scale)^2 + w_u*(U/u_max)^2 + w_du*((U - U_prev)/u_max)^2 + w_a*|e|/e_scale), and
+    on termination the penalty once per control step left, so that ending early never pays.
+
+    The absolute-error term (``w_a``, default 0) keeps a pull toward the set point where the
+    squared one has faded: at 1 % of ``e_scale`` the square is 100 times smaller than |e|."""
+    w_e, w_u, w_du, w_a = weights
     err = error / scale[5]
-    r = -(w_e * err**2 + w_u * (u / u_max) ** 2 + w_du * ((u - u_prev) / u_max) ** 2)
+    r = -(w_e * err**2 + w_u * (u / u_max) ** 2 + w_du * ((u - u_prev) / u_max) ** 2 + w_a * np.abs(err))
     return np.where(terminated, r - penalty * steps_left, r)
 
 
