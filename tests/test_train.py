@@ -162,6 +162,21 @@ def test_batched_vector_env_trains_an_agent_the_benchmark_loads(tmp_path):
     assert rows[0]["policy"] == "b" and math.isfinite(rows[0]["rms_error"])
 
 
+def test_agent_with_a_linear_schedule_and_the_absolute_error_reward_loads_and_benchmarks(tmp_path):
+    """A lin_X learning rate is a lambda that SB3 cannot store: the benchmark still loads the agent."""
+    from pma_gym.apps.benchmark import run_benchmark
+    from train.train import run_training
+
+    reward = {"error_weight": 0.0, "effort_weight": 0.0, "rate_weight": 1e-4, "abs_error_weight": 1.0,
+              "termination_penalty": 1.0}
+    out = run_training("ppo", "pma_gym/PMAJoint-v0", tmp_path / "lin", timesteps=512, seed=1,
+                       vec_env="batched",
+                       overrides={**TINY["ppo"], **COMMON, "n_envs": 4, "learning_rate": "lin_1e-3",
+                                  "env_kwargs": reward}, progress_bar=False)
+    rows, _ = run_benchmark([str(out)], ["thesis-6"], [0], progress=False)
+    assert rows[0]["policy"] == "lin" and math.isfinite(rows[0]["rms_error"])
+
+
 def test_residual_agent_with_a_rate_rule_trains_on_the_batched_env_and_acts_so_in_benchmark(tmp_path):
     from train.agent import AgentPolicy
     from train.train import run_training

@@ -154,8 +154,9 @@ def load_model(path: str | Path, algo: str, config: dict) -> Any:
             custom[key] = cls.policy_aliases[hp.get("policy", "MlpPolicy")]
         elif key == "policy_kwargs":  # a pickled class inside: rebuild it from config.yml
             custom[key] = build_algo_kwargs({"policy_kwargs": hp.get("policy_kwargs", {})})["policy_kwargs"]
-        elif key in ("lr_schedule", "clip_range"):  # training only; any value serves for prediction
-            custom[key] = 0.0 if key == "clip_range" else (lambda _: 0.0)
+        elif key in ("lr_schedule", "clip_range", "learning_rate"):  # training only (a lin_X schedule
+            # is a lambda, not stored): any value serves for prediction
+            custom[key] = 0.0 if key != "lr_schedule" else (lambda _: 0.0)
         elif key == "train_freq":
             custom[key] = TrainFreq(1, TrainFrequencyUnit.STEP)
         elif key == "target_entropy":  # the entropy-tuning target of SAC-like agents: training only
