@@ -22,6 +22,13 @@ OUT=${OUT:-out/seeds/joint-ppo-n256}
 # N: plants of the batched env. The residual seeds ran as
 #   OUT=out/seeds/joint-ppo-residual N=64 FLAGS=--residual HP="eval_freq=250000;checkpoint_freq=125000" \
 #     scripts/seeds.sh 1000000 12
+# and the plain seeds on the absolute-error reward (the training reward |e| alone, rate weight 1e-4) as
+#   OUT=out/seeds/joint-ppo-n256-8M-l1 HP="learning_rate=1.0e-3;n_steps=64;batch_size=2048;n_epochs=5;\
+#     eval_freq=500000;checkpoint_freq=1000000;env_kwargs={error_weight: 0.0, effort_weight: 0.0, \
+#     rate_weight: 1.0e-4, abs_error_weight: 1.0, termination_penalty: 1.0}" scripts/seeds.sh 8000000 22 0 2 4
+#   (and, at the same time, the same with seeds 1 3); out/seeds/joint-ppo-n256-8M-l1rate the same with the
+#   YAML's charges on the voltage and its change kept (effort_weight: 1.0e-3, rate_weight: 1.0e-2), seeds
+#   1 3 and 2 4 side by side (its seed 0 is the pilot of that setting, the same command with a 20 min cap)
 FLAGS=${FLAGS:-}
 N=${N:-256}
 HP=${HP:-learning_rate=1.0e-3;n_steps=64;batch_size=2048;n_epochs=5;eval_freq=250000;checkpoint_freq=10000000}
