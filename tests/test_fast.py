@@ -78,7 +78,7 @@ def test_step_kernel_equals_plant_step(load: str, valve: str, integrator: str, s
 def test_single_env_backends_agree(cls) -> None:
     runs = {}
     for backend in ("numba", "numpy"):
-        env = cls(backend=backend)
+        env = cls(backend=backend, abs_error_weight=0.5)  # every reward term in play
         assert env.backend == backend
         ctrl = FlatnessController()
         obs, info = env.reset(seed=0)

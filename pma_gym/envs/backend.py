@@ -111,7 +111,7 @@ def _scalar_nan_to_num(x: float) -> float:
 #: numpy for one plant as Python floats (bools as numpy bools, so that ``~`` stays logical not):
 #: what numba's scalar stand-in does, for the single env on the numpy backend
 _np_floats = types.SimpleNamespace(
-    where=_scalar_where, clip=lambda x, lo, hi: min(max(x, lo), hi), minimum=min,
+    where=_scalar_where, clip=lambda x, lo, hi: min(max(x, lo), hi), minimum=min, abs=abs,
     isfinite=lambda x: np.bool_(math.isfinite(x)), nan_to_num=_scalar_nan_to_num,
 )
 
