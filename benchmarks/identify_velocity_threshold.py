@@ -1,7 +1,7 @@
 """The best case for the Karnopp velocity threshold: can any recording pin it to 10 %?
 
-Each seed draws the rig of ``tests/test_sysid.py::synthetic`` (every parameter 20-40 % off
-Table 4.1) and fits ONLY zdot_thr, every other parameter given at the rig's true value, so
+Each seed draws the rig of ``tests/test_sysid.py::synthetic`` (``draw_rig``: every parameter
+20-40 % off Table 4.1) and fits ONLY zdot_thr, every other parameter given at the rig's true value, so
 nothing else can take its place. Two excitations (the default random steps, 0.8 V held 0.25 s;
 and short pulses, +-1.2 V for 30 ms every 0.15 s, alternating, which let the load coast to rest
 after every breakaway) and two length noises (the tests' 10 um, and 1 um with 0.5 um ADC steps);
@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
-from test_sysid import NAMES, NOMINAL  # noqa: E402
+from test_sysid import NOMINAL, draw_rig  # noqa: E402
 
 from pma_gym.model.sensors import Sensors  # noqa: E402
 from pma_gym.sysid.data import check_recording  # noqa: E402
@@ -38,22 +38,13 @@ def pulses(amplitude: float = 1.2, width: float = 0.03, period: float = 0.15) ->
     return np.where(t % period < width, amplitude * sign, 0.0)
 
 
-def rig(seed: int):
-    """The rig of ``synthetic(seed)`` and the generator state after drawing it."""
-    rng = np.random.default_rng(seed)
-    signs, mags = rng.choice([-1.0, 1.0], len(NAMES)), rng.uniform(0.2, 0.4, len(NAMES))
-    true = NOMINAL.with_changes(**{n: getattr(NOMINAL, n) * (1 + s * m)
-                                   for n, s, m in zip(NAMES, signs, mags, strict=True)})
-    return true, rng
-
-
 def main(first: int = 100, last: int = 110) -> None:
     summary = {}
     for excitation in ("steps", "pulses"):
         for noise in (1e-5, 1e-6):
             hits = ident = 0
             for seed in range(first, last):
-                true, rng = rig(seed)
+                true, rng = draw_rig(seed)
                 u = steps(0.8, DURATION, DT, seed, 0.25) if excitation == "steps" else pulses()
                 try:
                     cols = record("length", u, true, DT)

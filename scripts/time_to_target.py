@@ -26,7 +26,7 @@ from pathlib import Path
 
 import numpy as np
 import yaml
-from residual_targets import HOLDS, KEY, SCENARIOS, figures, met  # the residual targets, checked once
+from residual_targets import HOLDS, SCENARIOS, figures, met  # the residual targets, checked once
 
 from pma_gym.apps.benchmark import run_benchmark
 from pma_gym.apps.stats import iqm
@@ -34,15 +34,13 @@ from pma_gym.apps.stats import iqm
 
 def targets(agent: dict, nominal: dict, oracle: dict, residual: bool) -> tuple[bool, str]:
     """(all met, a summary) for one agent's rows against the baselines' (scenario -> row)."""
-    rn = {s: agent[s][KEY] / nominal[s][KEY] for s in SCENARIOS}
-    ro = {s: agent[s][KEY] / oracle[s][KEY] for s in SCENARIOS}
-    ended = sum(agent[s]["terminated"] > 0 for s in SCENARIOS)
+    f = figures(agent, nominal, oracle)  # per scenario: / nominal, / oracle, TV / nominal, ended
+    ended = sum(v[3] for v in f.values())
     if not residual:
-        score = iqm(np.array([[rn[s] for s in SCENARIOS]]))
-        worst = max(ro, key=ro.get)
-        ok = score <= 1.5 and ro[worst] <= 3.0 and ended == 0
-        return ok, f"IQM ratio {score:.3g}, worst vs oracle {ro[worst]:.3g} ({worst}), {ended} ended early"
-    f = figures(agent, nominal, oracle)
+        score = iqm(np.array([[f[s][0] for s in SCENARIOS]]))
+        worst = max(SCENARIOS, key=lambda s: f[s][1])
+        ok = score <= 1.5 and f[worst][1] <= 3.0 and ended == 0
+        return ok, f"IQM ratio {score:.3g}, worst vs oracle {f[worst][1]:.3g} ({worst}), {ended} ended early"
     above = [s for s in SCENARIOS if s != "thesis-8" and f[s][0] >= 1.0]
     return met(f), (f"not below nominal on {above or 'none'}, thesis-8 {f['thesis-8'][1]:.3g}x oracle, "
                     f"TV of U {', '.join(f'{f[s][2]:.2g}' for s in HOLDS)}x nominal, {ended} ended early")

@@ -18,14 +18,21 @@ NAMES = ["c", "chi", "K", "C", "F_thr", "zdot_thr"]
 NOMINAL = PMAParams()
 
 
-def synthetic(seed: int, plant: str = "length", names: list[str] = NAMES):
-    """10 s of the default excitation on a rig with ``names`` 20-40 % off Table 4.1, read by
-    sensors with noise and ADC steps (pressure 200 Pa std, 50 Pa steps; length 10 um std, 5 um
-    steps, or for the joint angle 0.2 mrad std, 0.1 mrad steps)."""
+def draw_rig(seed: int, names: list[str] = NAMES):
+    """A rig with ``names`` each 20-40 % off Table 4.1 (sign and size drawn from ``seed``), and the
+    generator, which goes on to draw the sensor noise."""
     rng = np.random.default_rng(seed)
     signs, mags = rng.choice([-1.0, 1.0], len(names)), rng.uniform(0.2, 0.4, len(names))
     true = NOMINAL.with_changes(**{n: getattr(NOMINAL, n) * (1 + s * m) for n, s, m in zip(names, signs, mags,
                                                                                             strict=True)})
+    return true, rng
+
+
+def synthetic(seed: int, plant: str = "length", names: list[str] = NAMES):
+    """10 s of the default excitation on the rig of ``draw_rig``, read by sensors with noise and
+    ADC steps (pressure 200 Pa std, 50 Pa steps; length 10 um std, 5 um steps, or for the joint
+    angle 0.2 mrad std, 0.1 mrad steps)."""
+    true, rng = draw_rig(seed, names)
     cols = record(plant, excitation("steps", 0.8, 10.0, 1e-3, seed), true, 1e-3)
     key, noise, step = ("z", 1e-5, 5e-6) if plant == "length" else ("alpha", 2e-4, 1e-4)
     cols = read_sensors({k: cols[k] for k in ("t", "u", "p", key)},
