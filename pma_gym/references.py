@@ -135,10 +135,14 @@ class Sum(Reference):
 
 
 def random_smooth(
-    rng: np.random.Generator, low: float, high: float, duration: float, n_changes: int | None = None
+    rng: np.random.Generator, low: float, high: float, duration: float, n_changes: int | None = None,
+    sine_amplitude: tuple[float, float] = (0.0, 0.15), sine_frequency: tuple[float, float] = (0.25, 1.0),
 ) -> Reference:
     """A random reference for training: a random set point, smooth steps to new random set points
-    at random times, and a small random sinusoid; always within ``[low, high]``."""
+    at random times, and a random sinusoid; always within ``[low, high]``.
+
+    ``sine_amplitude``: the sinusoid's amplitude range as fractions of ``high - low`` (at most
+    0.5, where the set point is fixed at the middle); ``sine_frequency``: its range in Hz."""
     _check_finite("random_smooth", low=low, high=high, duration=duration)
     for name, value in (("low", low), ("high", high), ("duration", duration)):
         if np.ndim(value) != 0:
@@ -153,8 +157,22 @@ def random_smooth(
         raise ValueError(
             f"random_smooth.n_changes = {n_changes!r} is not allowed; it must be None or an integer >= 0"
         )
+    for name, rng_, lo_ok, hi_ok in (("sine_amplitude", sine_amplitude, 0.0, 0.5),
+                                     ("sine_frequency", sine_frequency, 0.0, math.inf)):
+        try:
+            ok = len(rng_) == 2 and all(np.ndim(v) == 0 and np.isfinite(v) for v in rng_) \
+                and lo_ok <= rng_[0] <= rng_[1] <= hi_ok
+        except TypeError:
+            ok = False
+        if not ok or (name == "sine_frequency" and not rng_[0] > 0):
+            each = "a fraction of high - low in [0, 0.5]" if name == "sine_amplitude" \
+                else "a positive frequency in Hz"
+            raise ValueError(
+                f"random_smooth.{name} = {rng_!r} is not allowed; it must be a (low, high) pair, "
+                f"low <= high, each {each}"
+            )
     span = high - low
-    amp = float(rng.uniform(0.0, 0.15)) * span
+    amp = float(rng.uniform(*sine_amplitude)) * span
     lo, hi = low + amp, high - amp
     level = float(rng.uniform(lo, hi))
     parts: list[Reference] = [Constant(level)]
@@ -170,7 +188,8 @@ def random_smooth(
         parts.append(SmoothStep(0.0, new - level, t0=t, duration=ramp))
         level, t = new, t + ramp
     if amp > 0:
-        omega = float(rng.uniform(0.5, 2.0)) * math.pi
+        # drawn as uniform(2 f_lo, 2 f_hi) * pi: the same numbers as before these ranges were settings
+        omega = float(rng.uniform(2 * sine_frequency[0], 2 * sine_frequency[1])) * math.pi
         parts.append(Sinusoid(0.0, amp, omega, float(rng.uniform(0, 2 * math.pi))))
     return _Clamped(Sum(tuple(parts)), low, high) if len(parts) > 1 else parts[0]
 

@@ -30,7 +30,8 @@ REFERENCE_RANGE = {"length": (0.056, 0.072), "joint": (0.8, 1.3)}
 class RandomScenario(ScenarioSampler):
     """Domain-randomised episodes for training: a random smooth reference, a random
     mass, random friction thresholds, and 0..``max_steps`` random steps of mass, ps and T at
-    random times. Ranges are (low, high) tuples."""
+    random times. Ranges are (low, high) tuples; ``sine_amplitude`` (fractions of the reference
+    range, at most 0.5) and ``sine_frequency`` (Hz) are the ranges of the reference's sinusoid."""
 
     plant: str = "joint"
     name: str = "random"
@@ -42,6 +43,8 @@ class RandomScenario(ScenarioSampler):
     F_thr: tuple[float, float] = (0.1, 1.0)
     max_steps: int = 3
     reference_range: tuple[float, float] | None = None
+    sine_amplitude: tuple[float, float] = (0.0, 0.15)
+    sine_frequency: tuple[float, float] = (0.25, 1.0)
 
     def __post_init__(self) -> None:
         if self.plant not in PLANTS:
@@ -77,6 +80,11 @@ class RandomScenario(ScenarioSampler):
             raise ValueError(
                 f"RandomScenario.zdot_thr = {self.zdot_thr!r} must be positive (it is drawn log-uniformly)"
             )
+        try:  # the sinusoid's ranges, checked where they are used
+            random_smooth(np.random.default_rng(0), 0.0, 1.0, 1.0, 0, self.sine_amplitude,
+                          self.sine_frequency)
+        except ValueError as exc:
+            raise ValueError(f"RandomScenario: {exc}".replace("random_smooth.", "")) from None
         if self.reference_range is not None:
             what = f"RandomScenario.reference_range = {self.reference_range!r}:"
             for y in self.reference_range:
@@ -88,7 +96,8 @@ class RandomScenario(ScenarioSampler):
     def sample(self, rng: np.random.Generator) -> Scenario:
         mass = self.mass or ((0.5, 1.5) if self.plant == "length" else (0.5, 1.0))
         lo, hi = self.reference_range or REFERENCE_RANGE[self.plant]
-        ref = random_smooth(rng, lo, hi, self.duration)
+        ref = random_smooth(rng, lo, hi, self.duration, sine_amplitude=self.sine_amplitude,
+                            sine_frequency=self.sine_frequency)
         log_thr = np.log(self.zdot_thr)
         params = {
             "ms": float(rng.uniform(*mass)),
