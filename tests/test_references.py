@@ -66,3 +66,37 @@ def test_make_reference_by_name():
     assert make_reference("constant", value=0.06)(0.0)[0] == 0.06
     with pytest.raises(ValueError, match=r"unknown reference 'square'.*constant"):
         make_reference("square")
+
+
+def test_random_smooth_sine_ranges():
+    # amplitude 0.4 of the 0.5 rad range at 0.5 Hz: 0.2 rad (the thesis joint sine's size), so the
+    # set point lies in [1.0, 1.1], the swing is 0.4 rad peak to peak and the peak rate 0.2 * pi rad/s
+    t = np.linspace(0.0, 4.0, 40001)
+    for seed in range(5):
+        ref = random_smooth(np.random.default_rng(seed), 0.8, 1.3, 9.0, n_changes=0,
+                            sine_amplitude=(0.4, 0.4), sine_frequency=(0.5, 0.5))
+        y, d1 = ref(t)[:2]
+        assert y.max() - y.min() == pytest.approx(0.4, abs=1e-6)
+        assert 1.0 - 1e-9 <= (y.max() + y.min()) / 2 <= 1.1 + 1e-9
+        assert np.abs(d1).max() == pytest.approx(0.2 * np.pi, rel=1e-6)
+    # at the largest amplitude, 0.5, the set point is the middle of the range
+    ref = random_smooth(np.random.default_rng(0), 0.8, 1.3, 9.0, n_changes=0, sine_amplitude=(0.5, 0.5))
+    y = ref(t)[0]
+    assert (y.max() + y.min()) / 2 == pytest.approx(1.05, abs=1e-6)
+
+
+@pytest.mark.parametrize("seed", range(10))
+def test_random_smooth_wide_sines_stay_within_range(seed):
+    ref = random_smooth(np.random.default_rng(seed), 0.85, 1.3, 9.0, sine_amplitude=(0.0, 0.45))
+    y = ref(np.linspace(0, 9, 9001))[0]
+    assert y.min() >= 0.85 - 1e-12 and y.max() <= 1.3 + 1e-12
+
+
+@pytest.mark.parametrize("kw, bad", [
+    ({"sine_amplitude": (0.0, 0.6)}, "0.6"), ({"sine_amplitude": (0.3, 0.1)}, "0.3"),
+    ({"sine_frequency": (0.0, 1.0)}, "0.0"), ({"sine_frequency": (1.0, float("nan"))}, "nan"),
+])
+def test_random_smooth_bad_sine_ranges(kw, bad):
+    name = next(iter(kw))
+    with pytest.raises(ValueError, match=rf"random_smooth.{name} = .*{bad}.*not allowed"):
+        random_smooth(np.random.default_rng(0), 0.8, 1.3, 9.0, **kw)

@@ -97,6 +97,17 @@ def test_training_scenarios_can_hold_their_reference_and_are_not_thesis():
                 assert st.changes["ps"] >= 1.15 * need * (1 - 1e-12)
 
 
+def test_training_scenario_sine_ranges_reach_the_reference():
+    # a pinned amplitude of 0.4 of the 0.5 rad range: every drawn reference swings 0.4 rad peak to peak
+    s = RandomScenario(plant="joint", sine_amplitude=(0.4, 0.4), sine_frequency=(0.5, 0.5), max_steps=0)
+    t = np.linspace(0.0, 9.0, 9001)
+    for sc in (s.sample(np.random.default_rng(k)) for k in range(5)):
+        y = sc.reference(t)[0]
+        assert y.max() - y.min() > 0.4 - 1e-3
+    with pytest.raises(ValueError, match=r"RandomScenario: sine_amplitude = \(0.0, 0.7\).*\[0, 0.5\]"):
+        RandomScenario(plant="joint", sine_amplitude=(0.0, 0.7))
+
+
 def test_holding_pressure_matches_equation_4_48_by_hand():
     # joint at alpha = 0.9 rad, ms = 0.75 kg, by hand: z = 0.1*(cos 0.45 - 1) + 0.079 = 0.069043 m,
     # Fext = 0.75*9.81*cos 0.9/sin 0.45 = 10.513 N, dV/dz = a8 - a10*z^2 = 6.2933e-5 m^2,
