@@ -28,7 +28,16 @@ OUT=${OUT:-out/seeds/joint-ppo-n256}
 #     rate_weight: 1.0e-4, abs_error_weight: 1.0, termination_penalty: 1.0}" scripts/seeds.sh 8000000 22 0 2 4
 #   (and, at the same time, the same with seeds 1 3); out/seeds/joint-ppo-n256-8M-l1rate the same with the
 #   YAML's charges on the voltage and its change kept (effort_weight: 1.0e-3, rate_weight: 1.0e-2), seeds
-#   1 3 and 2 4 side by side (its seed 0 is the pilot of that setting, the same command with a 20 min cap)
+#   1 3 and 2 4 side by side (its seed 0 is the pilot of that setting, the same command with a 20 min cap);
+#   then the `l1` reward on training references whose sinusoid reaches 0.45 of the reference range (the
+#   default reaches 0.15) and with the last 4 observations stacked, as
+#   OUT=out/seeds/joint-ppo-n256-8M-l1sine-fs4 HP="learning_rate=1.0e-3;n_steps=64;batch_size=2048;\
+#     n_epochs=5;eval_freq=500000;checkpoint_freq=1000000;env_kwargs={error_weight: 0.0, \
+#     effort_weight: 0.0, rate_weight: 1.0e-4, abs_error_weight: 1.0, termination_penalty: 1.0};\
+#     scenario={reference_range: [0.85, 1.3], ps: [202650.0, 506625.0], sine_amplitude: [0.0, 0.45]};\
+#     frame_stack=4" scripts/seeds.sh 8000000 22 1 3   (and 2 4 beside it; seed 0 is its pilot)
+#   and out/seeds/joint-ppo-n256-12M-l1sine-fs4 the same with ";eval_episodes=16" added,
+#   `scripts/seeds.sh 12000000 30 0 2 4` beside `... 1 3`
 FLAGS=${FLAGS:-}
 N=${N:-256}
 HP=${HP:-learning_rate=1.0e-3;n_steps=64;batch_size=2048;n_epochs=5;eval_freq=250000;checkpoint_freq=10000000}
