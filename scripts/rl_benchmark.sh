@@ -3,7 +3,7 @@
 # baseline (1 ms, held at 10 ms, tuned) with the seed statistics; writes docs/benchmark/seeds/ and
 # results/sweeps/. Exactly as run; `pma-gym` is `python -m pma_gym` from the same checkout.
 #
-# Usage: scripts/rl_benchmark.sh [sweeps|copy|benchmark|lowedge]   (default: all four, in order)
+# Usage: scripts/rl_benchmark.sh [sweeps|copy|benchmark]   (default: all three, in order)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 PMA=${PMA:-pma-gym}
@@ -13,14 +13,12 @@ SETS=${SETS:-"out/seeds/joint-ppo-n256:joint-ppo-n256 out/seeds/joint-ppo-n256-4
   out/seeds/joint-ppo-residual-basis-tv:joint-ppo-residual-basis out/seeds/joint-ppo-n256-8M-l1:joint-ppo-n256-8M-l1
   out/seeds/joint-ppo-n256-8M-l1rate:joint-ppo-n256-8M-l1rate
   out/seeds/joint-ppo-n256-8M-l1sine-fs4:joint-ppo-n256-8M-l1sine-fs4
-  out/seeds/joint-ppo-n256-12M-l1sine-fs4:joint-ppo-n256-12M-l1sine-fs4
-  out/seeds/joint-ppo-n256-12M-l1sine-fs4-lo:joint-ppo-n256-12M-l1sine-fs4-lo"}
+  out/seeds/joint-ppo-n256-12M-l1sine-fs4:joint-ppo-n256-12M-l1sine-fs4"}
 # sets whose final models are benchmarked too, as results/NAME-final-seedK (the best model by the
 # evaluation reward need not be the one that meets the targets)
 FINAL_SETS=${FINAL_SETS:-"out/seeds/joint-ppo-residual-basis-tv:joint-ppo-residual-basis
   out/seeds/joint-ppo-n256-8M-l1:joint-ppo-n256-8M-l1 out/seeds/joint-ppo-n256-8M-l1rate:joint-ppo-n256-8M-l1rate
-  out/seeds/joint-ppo-n256-12M-l1sine-fs4:joint-ppo-n256-12M-l1sine-fs4
-  out/seeds/joint-ppo-n256-12M-l1sine-fs4-lo:joint-ppo-n256-12M-l1sine-fs4-lo"}
+  out/seeds/joint-ppo-n256-12M-l1sine-fs4:joint-ppo-n256-12M-l1sine-fs4"}
 
 sweeps() {  # 12 Optuna trials each on 4 of the agents' evaluation episodes (the 10 ms pair first, the
             # 1 ms three in a later session)
@@ -86,31 +84,10 @@ PY
     > docs/benchmark/seeds/training.md
 }
 
-lowedge() {  # the wide-sine set trained on references down to 0.8 rad, on its own next to the two
-            # flatness controllers (docs/benchmark/seeds-lo/), so that the main report stays as it was
-  local scen=(thesis-6 thesis-7 thesis-8 thesis-9 thesis-10 thesis-11 thesis-12 thesis-13 thesis-14 thesis-15
-              sticky-steps mismatch-mass-heavy mismatch-mass-light mismatch-ps-high mismatch-ps-low)
-  nice -n 10 $PMA benchmark --agent results/joint-ppo-n256-12M-l1sine-fs4-lo-seed* \
-                results/joint-ppo-n256-12M-l1sine-fs4-lo-final-seed* \
-    --baselines flatness-oracle flatness-nominal --scenarios "${scen[@]}" --seeds 0 1 2 \
-    --out docs/benchmark/seeds-lo --plot-scenario thesis-6 --jobs 2 --no-progress > /dev/null
-  python - <<'PY'
-import csv
-from pathlib import Path
-rows = list(csv.DictReader(open("docs/benchmark/seeds-lo/runs.csv")))
-for d in sorted(Path("results").glob("joint-ppo-n256-12M-l1sine-fs4-lo-*seed*")):
-    with open(d / "benchmark.csv", "w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
-        w.writeheader()
-        w.writerows(r for r in rows if r["policy"] == d.name)
-PY
-}
-
 case "${1:-all}" in
   sweeps) sweeps ;;
   copy) copy ;;
   benchmark) benchmark ;;
-  lowedge) lowedge ;;
-  all) sweeps; copy; benchmark; lowedge ;;
-  *) echo "usage: $0 [sweeps|copy|benchmark|lowedge|all]" >&2; exit 2 ;;
+  all) sweeps; copy; benchmark ;;
+  *) echo "usage: $0 [sweeps|copy|benchmark|all]" >&2; exit 2 ;;
 esac
