@@ -134,6 +134,25 @@ class Sum(Reference):
         return base[0] + sum(min(0.0, lo) for lo in los[1:]), base[1] + sum(max(0.0, hi) for hi in his[1:])
 
 
+def check_sine_ranges(sine_amplitude: Any, sine_frequency: Any, prefix: str) -> None:
+    """Raise ValueError (its message starts with ``prefix``) unless ``sine_amplitude`` is a
+    (low, high) pair of fractions in [0, 0.5] and ``sine_frequency`` one of positive Hz."""
+    for name, pair, lowest, highest, each in (
+        ("sine_amplitude", sine_amplitude, 0.0, 0.5, "a fraction of high - low in [0, 0.5]"),
+        ("sine_frequency", sine_frequency, 0.0, math.inf, "a positive frequency in Hz"),
+    ):
+        try:
+            ok = len(pair) == 2 and all(np.ndim(v) == 0 and np.isfinite(v) for v in pair) \
+                and lowest <= pair[0] <= pair[1] <= highest and (name == "sine_amplitude" or pair[0] > 0)
+        except TypeError:
+            ok = False
+        if not ok:
+            raise ValueError(
+                f"{prefix}{name} = {pair!r} is not allowed; it must be a (low, high) pair, "
+                f"low <= high, each {each}"
+            )
+
+
 def random_smooth(
     rng: np.random.Generator, low: float, high: float, duration: float, n_changes: int | None = None,
     sine_amplitude: tuple[float, float] = (0.0, 0.15), sine_frequency: tuple[float, float] = (0.25, 1.0),
@@ -157,20 +176,7 @@ def random_smooth(
         raise ValueError(
             f"random_smooth.n_changes = {n_changes!r} is not allowed; it must be None or an integer >= 0"
         )
-    for name, rng_, lo_ok, hi_ok in (("sine_amplitude", sine_amplitude, 0.0, 0.5),
-                                     ("sine_frequency", sine_frequency, 0.0, math.inf)):
-        try:
-            ok = len(rng_) == 2 and all(np.ndim(v) == 0 and np.isfinite(v) for v in rng_) \
-                and lo_ok <= rng_[0] <= rng_[1] <= hi_ok
-        except TypeError:
-            ok = False
-        if not ok or (name == "sine_frequency" and not rng_[0] > 0):
-            each = "a fraction of high - low in [0, 0.5]" if name == "sine_amplitude" \
-                else "a positive frequency in Hz"
-            raise ValueError(
-                f"random_smooth.{name} = {rng_!r} is not allowed; it must be a (low, high) pair, "
-                f"low <= high, each {each}"
-            )
+    check_sine_ranges(sine_amplitude, sine_frequency, "random_smooth.")
     span = high - low
     amp = float(rng.uniform(*sine_amplitude)) * span
     lo, hi = low + amp, high - amp

@@ -19,7 +19,7 @@ from pma_gym.model.load import joint_length
 from pma_gym.model.plant import Plant
 from pma_gym.params import ATM, PMAParams
 from pma_gym.plants import PLANTS, plant_kind
-from pma_gym.references import random_smooth
+from pma_gym.references import check_sine_ranges, random_smooth
 from pma_gym.scenarios.core import ParamStep, Scenario, ScenarioSampler, _is_number, check_initial_length
 
 #: output range used by random references: metres (length) or radians (joint)
@@ -80,11 +80,7 @@ class RandomScenario(ScenarioSampler):
             raise ValueError(
                 f"RandomScenario.zdot_thr = {self.zdot_thr!r} must be positive (it is drawn log-uniformly)"
             )
-        try:  # the sinusoid's ranges, checked where they are used
-            random_smooth(np.random.default_rng(0), 0.0, 1.0, 1.0, 0, self.sine_amplitude,
-                          self.sine_frequency)
-        except ValueError as exc:
-            raise ValueError(f"RandomScenario: {exc}".replace("random_smooth.", "")) from None
+        check_sine_ranges(self.sine_amplitude, self.sine_frequency, "RandomScenario: ")
         if self.reference_range is not None:
             what = f"RandomScenario.reference_range = {self.reference_range!r}:"
             for y in self.reference_range:
