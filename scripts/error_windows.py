@@ -13,7 +13,7 @@ import argparse
 
 import numpy as np
 
-from pma_gym.apps.benchmark import PolicySpec, resolve, run_one
+from pma_gym.apps.benchmark import PolicySpec, resolve, run_one, scenario_names
 from pma_gym.params import PMAParams
 
 
@@ -38,7 +38,12 @@ def main() -> None:
     args = p.parse_args()
     if len(args.edges) < 2 or any(b <= a for a, b in zip(args.edges[:-1], args.edges[1:], strict=True)):
         p.error(f"--edges {args.edges} must be at least two increasing times")
-    sc = resolve(args.scenario, 0)
+    try:
+        sc = resolve(scenario_names([args.scenario])[0], 0)
+    except ValueError as exc:
+        p.error(str(exc))
+    if args.edges[0] < 0 or args.edges[-1] > sc.duration:
+        p.error(f"--edges {args.edges} must lie within the episode, 0 ... {sc.duration:g} s")
     heads = [f"[{a:g}, {b:g}) s" for a, b in zip(args.edges[:-1], args.edges[1:], strict=True)]
     print(f"{args.scenario}: RMS error x 1000 (mrad on the joint, mm on the length plant) from 0.5 s"
           " and per window, each with the mean |change of U| per 10 ms")
