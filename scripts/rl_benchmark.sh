@@ -13,12 +13,14 @@ SETS=${SETS:-"out/seeds/joint-ppo-n256:joint-ppo-n256 out/seeds/joint-ppo-n256-4
   out/seeds/joint-ppo-residual-basis-tv:joint-ppo-residual-basis out/seeds/joint-ppo-n256-8M-l1:joint-ppo-n256-8M-l1
   out/seeds/joint-ppo-n256-8M-l1rate:joint-ppo-n256-8M-l1rate
   out/seeds/joint-ppo-n256-8M-l1sine-fs4:joint-ppo-n256-8M-l1sine-fs4
-  out/seeds/joint-ppo-n256-12M-l1sine-fs4:joint-ppo-n256-12M-l1sine-fs4"}
+  out/seeds/joint-ppo-n256-12M-l1sine-fs4:joint-ppo-n256-12M-l1sine-fs4
+  out/seeds/joint-ppo-n256-12M-l1sine-fs4-ms6:joint-ppo-n256-12M-l1sine-fs4-ms6"}
 # sets whose final models are benchmarked too, as results/NAME-final-seedK (the best model by the
 # evaluation reward need not be the one that meets the targets)
 FINAL_SETS=${FINAL_SETS:-"out/seeds/joint-ppo-residual-basis-tv:joint-ppo-residual-basis
   out/seeds/joint-ppo-n256-8M-l1:joint-ppo-n256-8M-l1 out/seeds/joint-ppo-n256-8M-l1rate:joint-ppo-n256-8M-l1rate
-  out/seeds/joint-ppo-n256-12M-l1sine-fs4:joint-ppo-n256-12M-l1sine-fs4"}
+  out/seeds/joint-ppo-n256-12M-l1sine-fs4:joint-ppo-n256-12M-l1sine-fs4
+  out/seeds/joint-ppo-n256-12M-l1sine-fs4-ms6:joint-ppo-n256-12M-l1sine-fs4-ms6"}
 
 sweeps() {  # 12 Optuna trials each on 4 of the agents' evaluation episodes (the 10 ms pair first, the
             # 1 ms three in a later session)
@@ -60,6 +62,7 @@ benchmark() {
                 results/joint-ppo-n256-8M-l1rate-seed* results/joint-ppo-n256-8M-l1rate-final-seed* \
                 results/joint-ppo-n256-8M-l1sine-fs4-seed* \
                 results/joint-ppo-n256-12M-l1sine-fs4-seed* results/joint-ppo-n256-12M-l1sine-fs4-final-seed* \
+                results/joint-ppo-n256-12M-l1sine-fs4-ms6-seed* results/joint-ppo-n256-12M-l1sine-fs4-ms6-final-seed* \
     --baselines flatness-oracle flatness-nominal pid flatness-oracle@10ms flatness-nominal@10ms pid@10ms \
                 results/sweeps/flatness-nominal-10ms-tuned results/sweeps/pid-10ms-tuned \
                 results/sweeps/flatness-nominal-1ms-tuned results/sweeps/pid-1ms-tuned \

@@ -38,7 +38,9 @@ OUT=${OUT:-out/seeds/joint-ppo-n256}
 #     frame_stack=4" scripts/seeds.sh 8000000 22 1 3   (and 2 4 beside it; seed 0 is its pilot)
 #   and out/seeds/joint-ppo-n256-12M-l1sine-fs4 the same with ";eval_episodes=16" added,
 #   `scripts/seeds.sh 12000000 30 0 2 4` beside `... 1 3`; out/seeds/joint-ppo-n256-12M-l1sine-fs4-lo the
-#   same with `reference_range: [0.8, 1.3]`, stopped after seeds 0 and 1
+#   same with `reference_range: [0.8, 1.3]`, stopped after seeds 0 and 1; out/seeds/joint-ppo-n256-12M-l1sine-fs4-ms6
+#   the 12M set with up to 6 random parameter steps per training episode (`max_steps: 6` added to the
+#   scenario mapping; the default is 3), `... 1` beside `... 2`, then `... 0` beside `... 3`, then `... 4`
 FLAGS=${FLAGS:-}
 N=${N:-256}
 HP=${HP:-learning_rate=1.0e-3;n_steps=64;batch_size=2048;n_epochs=5;eval_freq=250000;checkpoint_freq=10000000}

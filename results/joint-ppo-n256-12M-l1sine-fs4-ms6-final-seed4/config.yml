@@ -1,0 +1,59 @@
+algo: ppo
+env_id: pma_gym/PMAJoint-v0
+seed: 4
+residual: false
+hyperparams:
+  n_timesteps: 12000000
+  policy: MlpPolicy
+  n_envs: 256
+  control_period: 0.01
+  normalize:
+    norm_obs: true
+    norm_reward: true
+  env_kwargs:
+    error_weight: 0.0
+    effort_weight: 0.0
+    rate_weight: 0.0001
+    abs_error_weight: 1.0
+    termination_penalty: 1.0
+  scenario:
+    reference_range:
+    - 0.85
+    - 1.3
+    ps:
+    - 202650.0
+    - 506625.0
+    sine_amplitude:
+    - 0.0
+    - 0.45
+    max_steps: 6
+  eval_episodes: 16
+  eval_freq: 500000
+  eval_seed: 12345
+  checkpoint_freq: 1000000
+  n_steps: 64
+  batch_size: 2048
+  n_epochs: 5
+  gamma: 0.99
+  gae_lambda: 0.95
+  learning_rate: 0.001
+  clip_range: 0.2
+  ent_coef: 0.0
+  max_grad_norm: 0.5
+  policy_kwargs:
+    net_arch:
+    - 128
+    - 128
+    log_std_init: -1.0
+  frame_stack: 4
+git_revision: unknown
+torch_threads: 1
+vec_env: batched
+vec_env_class: PMASB3VecEnv
+plant: joint
+max_wall_s: 1800.0
+wall_time_s: 518.4
+cpu_time_s: 517.4
+timesteps_done: 12009472
+best_mean_reward: -14.3613686875
+cpu_count: 2
