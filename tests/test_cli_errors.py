@@ -51,6 +51,13 @@ def pma_gym(*args: str) -> subprocess.CompletedProcess:
          ["pma-gym train: error:", "n_steps='abc'", "an integer"]),
         (["train", "--algo", "sac", "--out", "unused", "--hp", "learning_starts=1.5"],
          ["pma-gym train: error:", "learning_starts=1.5", "an integer"]),
+        # the sb3-contrib algorithms are type-checked against their own defaults too
+        (["train", "--algo", "crossq", "--out", "unused", "--hp", "gradient_steps=abc"],
+         ["pma-gym train: error:", "gradient_steps='abc'", "an integer"]),
+        (["train", "--algo", "tqc", "--out", "unused", "--hp", "top_quantiles_to_drop_per_net=x"],
+         ["pma-gym train: error:", "top_quantiles_to_drop_per_net='x'", "an integer"]),
+        (["train", "--algo", "recurrentppo", "--out", "unused", "--hp", "n_epochs=2.5"],
+         ["pma-gym train: error:", "n_epochs=2.5", "an integer"]),
         # --out that cannot be a folder: a file, a path under a file, a folder of other files
         (["reproduce", "--only", "6", "--out", "AFILE"], ["pma-gym reproduce: error:", "AFILE", "is a file"]),
         (["benchmark", "--quick", "--baselines", "pid", "--no-plots", "--out", "AFILE/sub"],

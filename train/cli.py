@@ -115,11 +115,10 @@ def _check_hp_types(algo: str, env_id: str, residual: bool, overrides: dict) -> 
     so ``n_steps=abc`` fails here with its key rather than inside SB3."""
     import inspect
 
-    import stable_baselines3 as sb3
-
+    from train.algos import algo_class
     from train.config import load_hyperparams
 
-    cls = {"ppo": sb3.PPO, "sac": sb3.SAC, "td3": sb3.TD3}[algo]
+    cls = algo_class(algo)
     defaults = {k: p.default for k, p in inspect.signature(cls.__init__).parameters.items()
                 if p.default is not inspect.Parameter.empty}
     defaults.update(load_hyperparams(algo, env_id, residual=residual))
