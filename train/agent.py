@@ -198,7 +198,12 @@ class AgentPolicy:
         self.model = load_model(model_path, self.algo, self.config)
         shape = self.model.observation_space.shape
         stack = int(hp.get("frame_stack") or 1)  # the model sees that many observations side by side
-        if self.norm is not None and self.norm.norm_obs and self.norm.obs_mean.shape[-1] * stack != shape[-1]:
+        # off-policy trainings normalise the stacked observation, the others stack normalised ones
+        # (train.train_into): the statistics' size says which
+        self._stack_first = stack > 1 and self.norm is not None and self.norm.norm_obs \
+            and self.norm.obs_mean.shape[-1] == shape[-1]
+        if self.norm is not None and self.norm.norm_obs and not self._stack_first \
+                and self.norm.obs_mean.shape[-1] * stack != shape[-1]:
             raise ValueError(f"{self.folder}: the normalisation statistics are for observations of shape "
                              f"{self.norm.obs_mean.shape}, the model takes {shape}")
         self.name = f"{self.algo}{'-residual' if self.residual else ''}"
@@ -217,7 +222,7 @@ class AgentPolicy:
         return obs if self.norm is None else self.norm.normalize(obs)
 
     def _memory(self, x: np.ndarray) -> np.ndarray:
-        """The frame stack (``frame_stack`` > 1) of the normalised observation."""
+        """The frame stack (``frame_stack`` > 1) of the observation (normalised or not, see __init__)."""
         if self.frame_stack == 1:
             return x
         if self._stack is None:
@@ -244,7 +249,7 @@ class AgentPolicy:
         if self._k % self._hold == 0:
             x = obs if self._ctrl is None else \
                 np.append(obs, self.rule.extra_obs(u_nom, self._c, self.u_max, du)).astype(np.float32)
-            x = self._memory(self._normalize(x))
+            x = self._normalize(self._memory(x)) if self._stack_first else self._memory(self._normalize(x))
             if self.recurrent:  # the LSTM state carries over between agent steps
                 action, self._state = self.model.predict(x, state=self._state, deterministic=True,
                                                          episode_start=np.array([self._start]))

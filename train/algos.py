@@ -18,6 +18,8 @@ CLASSES = {
     "crossq": ("sb3_contrib", "CrossQ"),
 }
 RECURRENT = ("recurrentppo",)
+#: the algorithms with a replay buffer
+OFF_POLICY = ("sac", "td3", "tqc", "crossq")
 
 
 def algo_class(name: str) -> type:

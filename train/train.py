@@ -25,7 +25,7 @@ import yaml
 
 from pma_gym.plants import plant_of_env_id
 from pma_gym.scenarios import FixedScenarioSet, eval_scenarios, make_sampler
-from train.algos import algo_class
+from train.algos import OFF_POLICY, algo_class
 from train.config import build_algo_kwargs, load_hyperparams, split
 from train.norm import save_stats
 
@@ -55,6 +55,12 @@ def env_factory(env_id: str, pipe: dict, scenario: Any):
                         pipe.get("env_kwargs"))
 
     return make
+
+
+def _frame_stack(venv: Any, k: int) -> Any:
+    from stable_baselines3.common.vec_env import VecFrameStack
+
+    return VecFrameStack(venv, k)
 
 
 def build_vec_env(env_id: str, pipe: dict, n_envs: int, seed: int, scenario: Any, vec_env: str = "auto"):
@@ -178,17 +184,21 @@ def train_into(
 
     eval_env = make_vec_env(env_factory(env_id, pipe, held_out), n_envs=1, seed=seed + 10_000)
     norm = pipe.get("normalize")
+    stack = int(pipe.get("frame_stack") or 0)
+    # The frame stack (the last K observations: memory for an MLP policy) goes over the normalised
+    # observations, except for the off-policy algorithms: their replay buffer stores the
+    # un-normalised observation of the VecNormalize it finds, which must then be the stacked one.
+    stack_first = stack > 0 and algo in OFF_POLICY
+    if stack_first:
+        venv, eval_env = _frame_stack(venv, stack), _frame_stack(eval_env, stack)
     if norm:
         norm = dict(norm) if isinstance(norm, dict) else {}
         gamma = algo_kw.get("gamma", 0.99)
         venv = VecNormalize(venv, gamma=gamma, **norm)
         eval_env = VecNormalize(eval_env, gamma=gamma, training=False, norm_obs=norm.get("norm_obs", True),
                                 norm_reward=False)
-    if pipe.get("frame_stack"):  # the last K (normalised) observations: memory for an MLP policy
-        from stable_baselines3.common.vec_env import VecFrameStack
-
-        venv = VecFrameStack(venv, int(pipe["frame_stack"]))
-        eval_env = VecFrameStack(eval_env, int(pipe["frame_stack"]))
+    if stack > 0 and not stack_first:
+        venv, eval_env = _frame_stack(venv, stack), _frame_stack(eval_env, stack)
 
     cls = algo_class(algo)
     kwargs = build_algo_kwargs(algo_kw, venv.action_space.shape[0], pipe)
