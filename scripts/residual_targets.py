@@ -13,6 +13,8 @@ from __future__ import annotations
 import csv
 import sys
 
+import numpy as np
+
 KEY = "rms_error_from_0.5s"
 SCENARIOS = [f"thesis-{k}" for k in range(6, 16)]
 HOLDS = ("thesis-8", "thesis-9", "thesis-11")
@@ -25,8 +27,11 @@ def figures(agent: dict, nominal: dict, oracle: dict) -> dict:
     out = {}
     for s in SCENARIOS:
         a, n, o = agent[s], nominal[s], oracle[s]
-        out[s] = (float(a[KEY]) / float(n[KEY]), float(a[KEY]) / float(o[KEY]),
-                  float(a["total_variation_u"]) / float(n["total_variation_u"]), float(a["terminated"]) > 0)
+        ended, rms = float(a["terminated"]) > 0, float(a[KEY])
+        if ended and not np.isfinite(rms):  # ended before the error's window opened, or non-finite
+            rms = np.inf
+        out[s] = (rms / float(n[KEY]), rms / float(o[KEY]),
+                  float(a["total_variation_u"]) / float(n["total_variation_u"]), ended)
     return out
 
 

@@ -13,7 +13,10 @@ and the targets are checked:
 Prints one line per checkpoint and the first one that meets every target (its wall minutes are
 those of the training run, as ``progress.csv`` recorded them).
 
-Usage: python scripts/time_to_target.py AGENT_DIR [AGENT_DIR ...] [--every N]
+With ``--best-and-final`` it checks the folder's best model (by evaluation reward) and final model
+instead of the checkpoints (for a training too short to have kept one).
+
+Usage: python scripts/time_to_target.py AGENT_DIR [AGENT_DIR ...] [--every N] [--best-and-final]
 """
 
 from __future__ import annotations
@@ -63,12 +66,22 @@ def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("agents", nargs="+", help="training output folders (with checkpoints/)")
     p.add_argument("--every", type=int, default=1, help="benchmark every N-th checkpoint (default 1)")
+    p.add_argument("--best-and-final", action="store_true",
+                   help="check the best and the final model instead of the checkpoints")
     args = p.parse_args()
+    if args.every < 1:
+        p.error(f"--every {args.every} must be at least 1")
     base, _ = run_benchmark(["flatness-nominal", "flatness-oracle"], SCENARIOS, [0], progress=False)
     nominal = {r["scenario"]: r for r in base if r["policy"] == "flatness-nominal"}
     oracle = {r["scenario"]: r for r in base if r["policy"] == "flatness-oracle"}
     for folder in map(Path, args.agents):
         residual = bool(yaml.safe_load((folder / "config.yml").read_text()).get("residual"))
+        if args.best_and_final:
+            for which in ("best", "final"):
+                rows, _ = run_benchmark([str(folder)], SCENARIOS, [0], which=which, progress=False)
+                ok, text = targets({r["scenario"]: r for r in rows}, nominal, oracle, residual)
+                print(f"{folder.name} {which} model: {'MET' if ok else 'not met'}; {text}", flush=True)
+            continue
         first = None
         for steps, wall, model, stats in checkpoints(folder)[args.every - 1::args.every]:
             with tempfile.TemporaryDirectory() as tmp:
