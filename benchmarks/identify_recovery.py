@@ -1,9 +1,9 @@
 """Recovery and interval coverage of ``pma_gym.sysid.fit`` over seeded synthetic recordings.
 
-Each seed draws a rig 20-40 % off Table 4.1 (``tests/test_sysid.py::synthetic``: 10 s of the
-default steps excitation, sensor noise p 200 Pa / 50 Pa steps, z 10 um / 5 um steps), fits
-c, chi, K, C, F_thr, zdot_thr and prints the errors ('*': the 95 % interval covers the truth,
-'(u)': reported unidentifiable), then a summary. About 40 s per seed on 2 shared cores.
+Each seed draws a rig 20-40 % off Table 4.1 (``tests/test_sysid.py::synthetic``: 10 s of
+random steps held 0.1-0.4 s, ``--kind random-steps``; sensor noise p 200 Pa / 50 Pa steps, z 10 um
+/ 5 um steps), fits c, chi, K, C, F_thr, zdot_thr and prints the errors ('*': the 95 % interval
+covers the truth, '(u)': reported unidentifiable), then a summary. About 40 s per seed on 2 shared cores.
 Run: ``python benchmarks/identify_recovery.py [FIRST_SEED] [LAST_SEED_EXCLUSIVE]`` (default 100 120).
 """
 

@@ -29,16 +29,28 @@ def draw_rig(seed: int, names: list[str] = NAMES):
 
 
 def synthetic(seed: int, plant: str = "length", names: list[str] = NAMES):
-    """10 s of the default excitation on the rig of ``draw_rig``, read by sensors with noise and
-    ADC steps (pressure 200 Pa std, 50 Pa steps; length 10 um std, 5 um steps, or for the joint
+    """10 s of random steps (holds 0.1-0.4 s) on the rig of ``draw_rig``, read by sensors with
+    noise and ADC steps (pressure 200 Pa std, 50 Pa steps; length 10 um std, 5 um steps, or for the joint
     angle 0.2 mrad std, 0.1 mrad steps)."""
     true, rng = draw_rig(seed, names)
-    cols = record(plant, excitation("steps", 0.8, 10.0, 1e-3, seed), true, 1e-3)
+    cols = record(plant, excitation("random-steps", 0.8, 10.0, 1e-3, seed), true, 1e-3)
     key, noise, step = ("z", 1e-5, 5e-6) if plant == "length" else ("alpha", 2e-4, 1e-4)
     cols = read_sensors({k: cols[k] for k in ("t", "u", "p", key)},
                         Sensors(pressure_noise=200.0, pressure_resolution=50.0, length_noise=noise,
                                 length_resolution=step), rng)
     return true, check_recording(plant, cols, NOMINAL, 5.0, len(names))
+
+
+def test_random_steps_hold_each_level_a_time_within_the_range():
+    from pma_gym.sysid.excitation import random_steps
+
+    u = random_steps(0.8, 10.0, 1e-3, seed=5, hold=(0.1, 0.4))
+    assert u.shape == (10000,) and np.all(np.abs(u) <= 0.8)
+    edges = np.flatnonzero(np.diff(u) != 0) + 1
+    holds = np.diff(np.r_[0, edges])  # every hold but the last, cut by the end of the record
+    assert len(holds) >= 10000 // 400 and np.all((holds >= 100) & (holds <= 400))
+    with pytest.raises(ValueError, match=r"hold = \(0.4, 0.1\)"):
+        random_steps(0.8, 1.0, 1e-3, hold=(0.4, 0.1))
 
 
 def _good(n: int = 50) -> dict:

@@ -21,7 +21,7 @@ from pma_gym.model.sensors import Sensors
 from pma_gym.params import PMAParams
 from pma_gym.sysid.simulate import LOADS, _stepper, param_table
 
-KINDS = ("prbs", "chirp", "steps")
+KINDS = ("prbs", "chirp", "steps", "random-steps")
 
 
 def _check(amplitude: float, duration: float, dt: float) -> int:
@@ -64,11 +64,29 @@ def steps(amplitude: float, duration: float, dt: float, seed: int = 0, hold: flo
     return np.repeat(levels, m)[:n]
 
 
-SIGNALS = {"prbs": prbs, "chirp": chirp, "steps": steps}
+def random_steps(amplitude: float, duration: float, dt: float, seed: int = 0,
+                 hold: tuple[float, float] = (0.1, 0.4)) -> np.ndarray:
+    """Random steps held a random time each: levels uniform in [-amplitude, amplitude] V, holds
+    uniform in ``hold`` s. Short holds add stick entries and breakaways (what the Karnopp
+    thresholds act on), long ones let the load settle."""
+    n = _check(amplitude, duration, dt)
+    lo, hi = hold
+    if not (np.isfinite(lo) and np.isfinite(hi) and 0 < lo <= hi):
+        raise ValueError(f"hold = {hold!r} must be a (low, high) pair of seconds, 0 < low <= high")
+    rng = np.random.default_rng(seed)
+    out, k = np.empty(n), 0
+    while k < n:
+        m = max(1, int(round(rng.uniform(lo, hi) / dt)))
+        out[k:k + m] = rng.uniform(-amplitude, amplitude)
+        k += m
+    return out
+
+
+SIGNALS = {"prbs": prbs, "chirp": chirp, "steps": steps, "random-steps": random_steps}
 
 
 def excitation(kind: str, amplitude: float, duration: float, dt: float, seed: int = 0) -> np.ndarray:
-    """The excitation voltage of ``kind`` (``prbs``, ``chirp`` or ``steps``), one value per sample."""
+    """The excitation voltage of ``kind`` (one of ``KINDS``), one value per sample."""
     if kind not in SIGNALS:
         raise ValueError(f"excitation kind {kind!r}; valid kinds are {list(SIGNALS)}")
     return SIGNALS[kind](amplitude, duration, dt, seed)
