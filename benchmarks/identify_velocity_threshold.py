@@ -40,12 +40,13 @@ def pulses(amplitude: float = 1.2, width: float = 0.03, period: float = 0.15) ->
     return np.where(t % period < width, amplitude * sign, 0.0)
 
 
-def stick_phases(z: np.ndarray, shortest: int = 5) -> int:
-    """Runs of at least ``shortest`` samples over which the (noise-free) length does not change."""
-    idx = np.flatnonzero(np.diff(z) == 0)
+def stick_phases(z: np.ndarray, shortest: int = 5) -> list[np.ndarray]:
+    """Sample indices of each run of at least ``shortest`` samples with the (noise-free) length
+    unchanged."""
+    idx = np.flatnonzero(np.diff(z) == 0) + 1
     if idx.size == 0:
-        return 0
-    return int(sum(len(r) >= shortest for r in np.split(idx, np.flatnonzero(np.diff(idx) > 1) + 1)))
+        return []
+    return [r for r in np.split(idx, np.flatnonzero(np.diff(idx) > 1) + 1) if len(r) >= shortest]
 
 
 EXCITATIONS = {
@@ -69,7 +70,7 @@ def main(first: int = 100, last: int = 110) -> None:
                 except ValueError as exc:
                     print(f"{excitation} noise {noise * 1e6:g} um seed {seed}: {exc}")
                     continue
-                sticks.append(stick_phases(cols["z"]))
+                sticks.append(len(stick_phases(cols["z"])))
                 cols = read_sensors({k: cols[k] for k in ("t", "u", "p", "z")},
                                     Sensors(pressure_noise=200.0, pressure_resolution=50.0,
                                             length_noise=noise, length_resolution=noise / 2), rng)

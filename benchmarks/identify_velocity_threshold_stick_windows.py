@@ -23,6 +23,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+from identify_velocity_threshold import stick_phases  # noqa: E402  (this folder: the script's own)
 from test_sysid import draw_rig  # noqa: E402
 
 from pma_gym.model.sensors import Sensors  # noqa: E402
@@ -31,14 +32,6 @@ from pma_gym.sysid.simulate import param_table, simulate_windows  # noqa: E402
 
 DT, DURATION = 1e-3, 10.0
 GRID = np.exp(np.linspace(np.log(0.3), np.log(3.0), 61))
-
-
-def stick_phases(z: np.ndarray, shortest: int = 5) -> list[np.ndarray]:
-    """Sample indices of each run of at least ``shortest`` samples with the length unchanged."""
-    idx = np.flatnonzero(np.diff(z) == 0) + 1
-    if idx.size == 0:
-        return []
-    return [r for r in np.split(idx, np.flatnonzero(np.diff(idx) > 1) + 1) if len(r) >= shortest]
 
 
 def main() -> None:

@@ -62,6 +62,12 @@ def checkpoints(folder: Path) -> list[tuple[int, float, Path, Path | None]]:
     return out
 
 
+def check(agent: Path, which: str, nominal: dict, oracle: dict, residual: bool) -> tuple[bool, str]:
+    """``targets`` for the ``which`` model ("best" or "final") of the agent folder ``agent``."""
+    rows, _ = run_benchmark([str(agent)], SCENARIOS, [0], which=which, progress=False)
+    return targets({r["scenario"]: r for r in rows}, nominal, oracle, residual)
+
+
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("agents", nargs="+", help="training output folders (with checkpoints/)")
@@ -78,8 +84,7 @@ def main() -> None:
         residual = bool(yaml.safe_load((folder / "config.yml").read_text()).get("residual"))
         if args.best_and_final:
             for which in ("best", "final"):
-                rows, _ = run_benchmark([str(folder)], SCENARIOS, [0], which=which, progress=False)
-                ok, text = targets({r["scenario"]: r for r in rows}, nominal, oracle, residual)
+                ok, text = check(folder, which, nominal, oracle, residual)
                 print(f"{folder.name} {which} model: {'MET' if ok else 'not met'}; {text}", flush=True)
             continue
         first = None
@@ -91,8 +96,7 @@ def main() -> None:
                 shutil.copy(model, agent / "model.zip")
                 if stats is not None:
                     shutil.copy(stats, agent / "vecnormalize.json")
-                rows, _ = run_benchmark([str(agent)], SCENARIOS, [0], which="final", progress=False)
-            ok, text = targets({r["scenario"]: r for r in rows}, nominal, oracle, residual)
+                ok, text = check(agent, "final", nominal, oracle, residual)
             verdict = "MET" if ok else "not met"
             print(f"{folder.name} {steps:>9} steps {wall / 60:6.1f} min: {verdict}; {text}", flush=True)
             if ok and first is None:

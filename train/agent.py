@@ -26,7 +26,7 @@ import numpy as np
 import yaml
 
 from pma_gym.validation import steps_per_period
-from train.algos import RECURRENT, algo_class
+from train.algos import OFF_POLICY, RECURRENT, algo_class
 from train.norm import NormStats, load_pickle_stats, load_stats
 from train.residual import NominalVoltages, ResidualRule, nominal_controller
 
@@ -199,11 +199,11 @@ class AgentPolicy:
         shape = self.model.observation_space.shape
         stack = int(hp.get("frame_stack") or 1)  # the model sees that many observations side by side
         # off-policy trainings normalise the stacked observation, the others stack normalised ones
-        # (train.train_into): the statistics' size says which
-        self._stack_first = stack > 1 and self.norm is not None and self.norm.norm_obs \
-            and self.norm.obs_mean.shape[-1] == shape[-1]
-        if self.norm is not None and self.norm.norm_obs and not self._stack_first \
-                and self.norm.obs_mean.shape[-1] * stack != shape[-1]:
+        # (train.train_into), so the statistics cover one observation or the whole stack
+        self._stack_first = stack > 1 and self.algo in OFF_POLICY
+        frames = 1 if self._stack_first else stack  # model inputs per entry of the statistics
+        if self.norm is not None and self.norm.norm_obs \
+                and self.norm.obs_mean.shape[-1] * frames != shape[-1]:
             raise ValueError(f"{self.folder}: the normalisation statistics are for observations of shape "
                              f"{self.norm.obs_mean.shape}, the model takes {shape}")
         self.name = f"{self.algo}{'-residual' if self.residual else ''}"
@@ -222,7 +222,7 @@ class AgentPolicy:
         return obs if self.norm is None else self.norm.normalize(obs)
 
     def _memory(self, x: np.ndarray) -> np.ndarray:
-        """The frame stack (``frame_stack`` > 1) of the observation (normalised or not, see __init__)."""
+        """The frame stack (``frame_stack`` > 1) of the observation (normalised first or not: __init__)."""
         if self.frame_stack == 1:
             return x
         if self._stack is None:
