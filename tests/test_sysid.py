@@ -51,6 +51,8 @@ def test_random_steps_hold_each_level_a_time_within_the_range():
     assert len(holds) >= 10000 // 400 and np.all((holds >= 100) & (holds <= 400))
     with pytest.raises(ValueError, match=r"hold = \(0.4, 0.1\)"):
         random_steps(0.8, 1.0, 1e-3, hold=(0.4, 0.1))
+    with pytest.raises(ValueError, match=r"hold = 0.3 must be a \(low, high\) pair"):
+        random_steps(0.8, 1.0, 1e-3, hold=0.3)
 
 
 def _good(n: int = 50) -> dict:

@@ -70,8 +70,12 @@ def random_steps(amplitude: float, duration: float, dt: float, seed: int = 0,
     uniform in ``hold`` s. Short holds add stick entries and breakaways (what the Karnopp
     thresholds act on), long ones let the load settle."""
     n = _check(amplitude, duration, dt)
-    lo, hi = hold
-    if not (np.isfinite(lo) and np.isfinite(hi) and 0 < lo <= hi):
+    try:
+        lo, hi = (float(v) for v in hold)
+        ok = np.isfinite(lo) and np.isfinite(hi) and 0 < lo <= hi
+    except (TypeError, ValueError):  # not a pair of numbers
+        ok = False
+    if not ok:
         raise ValueError(f"hold = {hold!r} must be a (low, high) pair of seconds, 0 < low <= high")
     rng = np.random.default_rng(seed)
     out, k = np.empty(n), 0
