@@ -11,7 +11,7 @@ import pytest
 from pma_gym.model.sensors import Sensors
 from pma_gym.params import PMAParams
 from pma_gym.sysid.data import check_recording
-from pma_gym.sysid.excitation import excitation, read_sensors, record
+from pma_gym.sysid.excitation import excitation, read_sensors, record, separation
 from pma_gym.sysid.fit import fit
 
 NAMES = ["c", "chi", "K", "C", "F_thr", "zdot_thr"]
@@ -88,14 +88,37 @@ def test_joint_angle_outside_range_and_too_few_samples():
 
 
 def test_recovery_from_synthetic_data():
-    """c, chi, K, C within 2 %, the force threshold within 10 % (one seeded draw; the velocity
-    threshold is not asserted: see docs/identification.md for what this recording shows of it)."""
+    """c, chi, K, C within 2 %, the force threshold within 10 % (one seeded draw), and the velocity
+    threshold, which this recording cannot determine, reported as not identifiable."""
     true, rec = synthetic(0)
     res = fit(rec, NAMES, NOMINAL)
     for name in ("c", "chi", "K", "C"):
         assert abs(res.estimates[name].value / getattr(true, name) - 1) < 0.02, name
         assert res.estimates[name].identifiable
     assert abs(res.estimates["F_thr"].value / true.F_thr - 1) < 0.10
+    # the velocity threshold: this recording cannot tell it from 10 % and 20 % off even for an
+    # estimator that knows everything else (separation < 3.84, the 95 % chi-square quantile), so
+    # the fit must not give it a number
+    u = excitation("random-steps", 0.8, 10.0, 1e-3, 0)
+    for f in (0.8, 0.9, 1.1, 1.2):
+        changes = {"zdot_thr": true.zdot_thr * f}
+        assert separation("length", u, true, changes, {"p": 200.0, "z": 1e-5}, 1e-3) < 3.84, f
+    assert not res.estimates["zdot_thr"].identifiable
+    assert "zdot_thr" not in res.fitted()
+
+
+def test_separation_is_the_noise_free_difference_in_noise_variances():
+    """No change separates by nothing; the separation scales as 1 / sigma^2; a column it is not
+    given, or a noise std that is no positive number, gets a named error."""
+    u = excitation("steps", 0.8, 2.0, 1e-3, 1)
+    assert separation("length", u, NOMINAL, {"C": NOMINAL.C}, {"p": 200.0, "z": 1e-5}, 1e-3) == 0.0
+    one = separation("length", u, NOMINAL, {"C": 1.01 * NOMINAL.C}, {"p": 200.0, "z": 1e-5}, 1e-3)
+    half = separation("length", u, NOMINAL, {"C": 1.01 * NOMINAL.C}, {"p": 400.0, "z": 2e-5}, 1e-3)
+    assert one > 3.84 and half == pytest.approx(one / 4, rel=1e-9)
+    with pytest.raises(ValueError, match=r"columns \['alpha'\]; a length recording has"):
+        separation("length", u, NOMINAL, {"C": 21.0}, {"alpha": 1e-4}, 1e-3)
+    with pytest.raises(ValueError, match="noise std must be a finite number > 0"):
+        separation("length", u, NOMINAL, {"C": 21.0}, {"z": 0.0}, 1e-3)
 
 
 def test_joint_recovery_from_synthetic_data():

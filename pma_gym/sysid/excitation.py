@@ -168,6 +168,27 @@ def record(plant: str, u_exc: np.ndarray, params: PMAParams, dt: float, feedback
     return out
 
 
+def separation(plant: str, u_exc: np.ndarray, params: PMAParams, changes: dict[str, float],
+               sigma: dict[str, float], dt: float, feedback: Feedback | None = None) -> float:
+    """How well a recording of ``u_exc`` can tell ``params`` from ``params.with_changes(**changes)``.
+
+    The best any estimator can do, for one that knows everything but ``changes``: the squared
+    difference of the two noise-free recordings (``record``) in noise variances, summed over the
+    columns of ``sigma`` (column -> noise std, e.g. ``{"p": 200.0, "z": 1e-5}``). With white noise
+    this is the log-likelihood ratio's scale: below 3.84 (chi-square, one degree of freedom, 95 %)
+    both sets lie inside one 95 % likelihood-ratio interval, so the recording cannot separate them.
+    """
+    bad = [k for k, v in sigma.items() if not (np.isfinite(v) and v > 0)]
+    if bad:
+        raise ValueError(f"sigma {sigma!r}: every noise std must be a finite number > 0 (not {bad})")
+    base = record(plant, u_exc, params, dt, feedback)
+    other = record(plant, u_exc, params.with_changes(**changes), dt, feedback)
+    missing = [k for k in sigma if k not in base]
+    if missing:
+        raise ValueError(f"sigma names columns {missing}; a {plant} recording has {sorted(base)}")
+    return float(sum(np.sum(((other[k] - base[k]) / s) ** 2) for k, s in sigma.items()))
+
+
 def read_sensors(columns: dict[str, np.ndarray], sensors: Sensors,
                  rng: np.random.Generator) -> dict[str, np.ndarray]:
     """The recorded columns as the rig's ``sensors`` read them (``pma_gym.model.sensors``, the
