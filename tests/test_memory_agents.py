@@ -32,13 +32,13 @@ def _sb3_actions(out, algo: str, frame_stack: int, n: int) -> np.ndarray:
     """The saved model on the training env (dt = 10 ms) through SB3's own wrappers, written out."""
     from stable_baselines3.common.vec_env import DummyVecEnv, VecFrameStack, VecNormalize
 
-    from train.algos import OFF_POLICY, algo_class
+    from train.algos import algo_class, stacks_before_normalising
     from train.norm import load_stats
     from train.wrappers import make_env
 
     stats = load_stats(out / "vecnormalize_best.json")  # SB3's VecNormalize, given the saved statistics
     venv = DummyVecEnv([lambda: make_env("pma_gym/PMAJoint-v0", "thesis-7")])
-    stack_first = frame_stack > 1 and algo in OFF_POLICY
+    stack_first = stacks_before_normalising(algo, frame_stack)
     if stack_first:
         venv = VecFrameStack(venv, frame_stack)
     venv = VecNormalize(venv, training=False, norm_obs=stats.norm_obs, norm_reward=False,

@@ -28,15 +28,23 @@ def draw_rig(seed: int, names: list[str] = NAMES):
     return true, rng
 
 
+PRESSURE_NOISE, LENGTH_NOISE = 200.0, 1e-5  # std of the synthetic recordings' sensors [Pa], [m]
+
+
+def synthetic_excitation(seed: int) -> np.ndarray:
+    """The excitation of ``synthetic``: 10 s of random steps of 0.8 V held 0.1-0.4 s, at 1 ms."""
+    return excitation("random-steps", 0.8, 10.0, 1e-3, seed)
+
+
 def synthetic(seed: int, plant: str = "length", names: list[str] = NAMES):
     """10 s of random steps (holds 0.1-0.4 s) on the rig of ``draw_rig``, read by sensors with
     noise and ADC steps (pressure 200 Pa std, 50 Pa steps; length 10 um std, 5 um steps, or for the joint
     angle 0.2 mrad std, 0.1 mrad steps)."""
     true, rng = draw_rig(seed, names)
-    cols = record(plant, excitation("random-steps", 0.8, 10.0, 1e-3, seed), true, 1e-3)
-    key, noise, step = ("z", 1e-5, 5e-6) if plant == "length" else ("alpha", 2e-4, 1e-4)
+    cols = record(plant, synthetic_excitation(seed), true, 1e-3)
+    key, noise, step = ("z", LENGTH_NOISE, 5e-6) if plant == "length" else ("alpha", 2e-4, 1e-4)
     cols = read_sensors({k: cols[k] for k in ("t", "u", "p", key)},
-                        Sensors(pressure_noise=200.0, pressure_resolution=50.0, length_noise=noise,
+                        Sensors(pressure_noise=PRESSURE_NOISE, pressure_resolution=50.0, length_noise=noise,
                                 length_resolution=step), rng)
     return true, check_recording(plant, cols, NOMINAL, 5.0, len(names))
 
@@ -99,10 +107,10 @@ def test_recovery_from_synthetic_data():
     # the velocity threshold: this recording cannot tell it from 10 % and 20 % off even for an
     # estimator that knows everything else (separation < 3.84, the 95 % chi-square quantile), so
     # the fit must not give it a number
-    u = excitation("random-steps", 0.8, 10.0, 1e-3, 0)
+    sigma = {"p": PRESSURE_NOISE, "z": LENGTH_NOISE}
     for f in (0.8, 0.9, 1.1, 1.2):
         changes = {"zdot_thr": true.zdot_thr * f}
-        assert separation("length", u, true, changes, {"p": 200.0, "z": 1e-5}, 1e-3) < 3.84, f
+        assert separation("length", synthetic_excitation(0), true, changes, sigma, 1e-3) < 3.84, f
     assert not res.estimates["zdot_thr"].identifiable
     assert "zdot_thr" not in res.fitted()
 

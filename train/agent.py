@@ -26,7 +26,7 @@ import numpy as np
 import yaml
 
 from pma_gym.validation import steps_per_period
-from train.algos import OFF_POLICY, RECURRENT, algo_class
+from train.algos import RECURRENT, algo_class, stacks_before_normalising
 from train.norm import NormStats, load_pickle_stats, load_stats
 from train.residual import NominalVoltages, ResidualRule, nominal_controller
 
@@ -198,9 +198,8 @@ class AgentPolicy:
         self.model = load_model(model_path, self.algo, self.config)
         shape = self.model.observation_space.shape
         stack = int(hp.get("frame_stack") or 1)  # the model sees that many observations side by side
-        # off-policy trainings normalise the stacked observation, the others stack normalised ones
-        # (train.train_into), so the statistics cover one observation or the whole stack
-        self._stack_first = stack > 1 and self.algo in OFF_POLICY
+        # the statistics cover the whole stack or one observation, as in training
+        self._stack_first = stacks_before_normalising(self.algo, stack)
         frames = 1 if self._stack_first else stack  # model inputs per entry of the statistics
         if self.norm is not None and self.norm.norm_obs \
                 and self.norm.obs_mean.shape[-1] * frames != shape[-1]:

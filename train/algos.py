@@ -22,6 +22,17 @@ RECURRENT = ("recurrentppo",)
 OFF_POLICY = ("sac", "td3", "tqc", "crossq")
 
 
+def stacks_before_normalising(algo: str, frame_stack: int) -> bool:
+    """Whether a frame stack of ``frame_stack`` observations goes under VecNormalize (the stacked
+    observation normalised) rather than over it (normalised observations stacked).
+
+    Under it for the off-policy algorithms: their replay buffer stores the un-normalised
+    observation of the VecNormalize it finds, which must then be the stacked one. Training, the
+    saved agent and its tests all take the order from here.
+    """
+    return frame_stack > 1 and algo in OFF_POLICY
+
+
 def algo_class(name: str) -> type:
     """The SB3 class of ``name``; an unknown name raises, listing the valid ones."""
     if name not in CLASSES:

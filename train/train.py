@@ -25,7 +25,7 @@ import yaml
 
 from pma_gym.plants import plant_of_env_id
 from pma_gym.scenarios import FixedScenarioSet, eval_scenarios, make_sampler
-from train.algos import OFF_POLICY, algo_class
+from train.algos import algo_class, stacks_before_normalising
 from train.config import build_algo_kwargs, load_hyperparams, split
 from train.norm import save_stats
 
@@ -185,10 +185,9 @@ def train_into(
     eval_env = make_vec_env(env_factory(env_id, pipe, held_out), n_envs=1, seed=seed + 10_000)
     norm = pipe.get("normalize")
     stack = int(pipe.get("frame_stack") or 0)
-    # The frame stack (the last K observations: memory for an MLP policy) goes over the normalised
-    # observations, except for the off-policy algorithms: their replay buffer stores the
-    # un-normalised observation of the VecNormalize it finds, which must then be the stacked one.
-    stack_first = stack > 0 and algo in OFF_POLICY
+    # the frame stack (the last K observations: memory for an MLP policy), under or over the
+    # normalisation as stacks_before_normalising says
+    stack_first = stacks_before_normalising(algo, stack)
     if stack_first:
         venv, eval_env = _frame_stack(venv, stack), _frame_stack(eval_env, stack)
     if norm:

@@ -168,6 +168,12 @@ def record(plant: str, u_exc: np.ndarray, params: PMAParams, dt: float, feedback
     return out
 
 
+def _check_sigma(sigma: dict[str, float]) -> None:
+    bad = [k for k, v in sigma.items() if not (np.isfinite(v) and v > 0)]
+    if bad:
+        raise ValueError(f"sigma {sigma!r}: every noise std must be a finite number > 0 (not {bad})")
+
+
 def separation(plant: str, u_exc: np.ndarray, params: PMAParams, changes: dict[str, float],
                sigma: dict[str, float], dt: float, feedback: Feedback | None = None) -> float:
     """How well a recording of ``u_exc`` can tell ``params`` from ``params.with_changes(**changes)``.
@@ -178,15 +184,20 @@ def separation(plant: str, u_exc: np.ndarray, params: PMAParams, changes: dict[s
     this is the log-likelihood ratio's scale: below 3.84 (chi-square, one degree of freedom, 95 %)
     both sets lie inside one 95 % likelihood-ratio interval, so the recording cannot separate them.
     """
-    bad = [k for k, v in sigma.items() if not (np.isfinite(v) and v > 0)]
-    if bad:
-        raise ValueError(f"sigma {sigma!r}: every noise std must be a finite number > 0 (not {bad})")
+    _check_sigma(sigma)  # before the two simulations
     base = record(plant, u_exc, params, dt, feedback)
-    other = record(plant, u_exc, params.with_changes(**changes), dt, feedback)
-    missing = [k for k in sigma if k not in base]
+    return noise_distance(base, record(plant, u_exc, params.with_changes(**changes), dt, feedback), sigma)
+
+
+def noise_distance(a: dict[str, np.ndarray], b: dict[str, np.ndarray], sigma: dict[str, float]) -> float:
+    """sum over the columns of ``sigma`` of ((b - a) / std)^2: two recordings' (``record``) squared
+    difference in noise variances (``separation``, for one recording compared with several)."""
+    _check_sigma(sigma)
+    missing = [k for k in sigma if k not in a or k not in b]
     if missing:
-        raise ValueError(f"sigma names columns {missing}; a {plant} recording has {sorted(base)}")
-    return float(sum(np.sum(((other[k] - base[k]) / s) ** 2) for k, s in sigma.items()))
+        plant = "joint" if "alpha" in a else "length"  # record() adds alpha for the joint only
+        raise ValueError(f"sigma names columns {missing}; a {plant} recording has {sorted(set(a) & set(b))}")
+    return float(sum(np.sum(((b[k] - a[k]) / s) ** 2) for k, s in sigma.items()))
 
 
 def read_sensors(columns: dict[str, np.ndarray], sensors: Sensors,
