@@ -4,8 +4,8 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 pma-gym benchmark \
-  --agent results/joint-ppo results/joint-ppo-lr1e-3 results/joint-sac results/joint-sac-residual \
-          results/joint-sac-residual-seed1 results/joint-ppo-residual \
+  --agent results/rl-benchmark/joint-ppo results/rl-benchmark/joint-ppo-lr1e-3 results/rl-benchmark/joint-sac results/rl-benchmark/joint-sac-residual \
+          results/rl-benchmark/joint-sac-residual-seed1 results/rl-benchmark/joint-ppo-residual \
   --seeds 0 1 2 --out docs/benchmark --plot-scenario thesis-7 mismatch-mass-heavy --jobs 2
-python scripts/training_table.py > docs/benchmark/training.md
+python scripts/training_table.py results/rl-benchmark > docs/benchmark/training.md
 python scripts/eval_set_baselines.py > docs/benchmark/eval_set_baselines.txt

@@ -8,7 +8,7 @@ scenarios only: they were trained there), and, as the bound the rig takes away, 
 flatness controller with exact state feedback and ideal parts. Writes a Markdown table, a CSV
 and a bar chart.
 
-    python scripts/realistic_benchmark.py --out docs/realistic --agent results/joint-ppo-realistic
+    python scripts/realistic_benchmark.py --out docs/realistic --agent results/rig-agent/joint-ppo-realistic
     python scripts/realistic_benchmark.py --out out/realistic --quick    # 4 scenarios
 """
 

@@ -7,20 +7,21 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 PMA=${PMA:-pma-gym}
-# the seed sets of scripts/seeds.sh: OUT folder -> results/NAME-seedK
-SETS=${SETS:-"out/seeds/joint-ppo-n256:joint-ppo-n256 out/seeds/joint-ppo-n256-4M:joint-ppo-n256-4M
-  out/seeds/joint-ppo-residual:joint-ppo-residual-cw out/seeds/joint-ppo-residual-early:joint-ppo-residual-cw-16k
-  out/seeds/joint-ppo-residual-basis-tv:joint-ppo-residual-basis out/seeds/joint-ppo-n256-8M-l1:joint-ppo-n256-8M-l1
-  out/seeds/joint-ppo-n256-8M-l1rate:joint-ppo-n256-8M-l1rate
-  out/seeds/joint-ppo-n256-8M-l1sine-fs4:joint-ppo-n256-8M-l1sine-fs4
-  out/seeds/joint-ppo-n256-12M-l1sine-fs4:joint-ppo-n256-12M-l1sine-fs4
-  out/seeds/joint-ppo-n256-12M-l1sine-fs4-ms6:joint-ppo-n256-12M-l1sine-fs4-ms6"}
-# sets whose final models are benchmarked too, as results/NAME-final-seedK (the best model by the
-# evaluation reward need not be the one that meets the targets)
-FINAL_SETS=${FINAL_SETS:-"out/seeds/joint-ppo-residual-basis-tv:joint-ppo-residual-basis
-  out/seeds/joint-ppo-n256-8M-l1:joint-ppo-n256-8M-l1 out/seeds/joint-ppo-n256-8M-l1rate:joint-ppo-n256-8M-l1rate
-  out/seeds/joint-ppo-n256-12M-l1sine-fs4:joint-ppo-n256-12M-l1sine-fs4
-  out/seeds/joint-ppo-n256-12M-l1sine-fs4-ms6:joint-ppo-n256-12M-l1sine-fs4-ms6"}
+# the seed sets of scripts/seeds.sh: OUT folder -> results/STUDY/NAME-seedK
+SETS=${SETS:-"out/seeds/joint-ppo-n256:plain-seeds/joint-ppo-n256 out/seeds/joint-ppo-n256-4M:plain-seeds/joint-ppo-n256-4M
+  out/seeds/joint-ppo-residual:residual-seeds/joint-ppo-residual-cw out/seeds/joint-ppo-residual-early:residual-seeds/joint-ppo-residual-cw-16k
+  out/seeds/joint-ppo-residual-basis-tv:residual-agent/joint-ppo-residual-basis out/seeds/joint-ppo-n256-8M-l1:plain-seeds/joint-ppo-n256-8M-l1
+  out/seeds/joint-ppo-n256-8M-l1rate:plain-seeds/joint-ppo-n256-8M-l1rate
+  out/seeds/joint-ppo-n256-8M-l1sine-fs4:plain-seeds/joint-ppo-n256-8M-l1sine-fs4
+  out/seeds/joint-ppo-n256-12M-l1sine-fs4:plain-seeds/joint-ppo-n256-12M-l1sine-fs4
+  out/seeds/joint-ppo-n256-12M-l1sine-fs4-ms6:plain-agent/joint-ppo-n256-12M-l1sine-fs4-ms6"}
+# sets whose final models are benchmarked too, as results/final-model-records/NAME-final-seedK (the best
+# model by the evaluation reward need not be the one that meets the targets). The committed records keep
+# the benchmark rows, config, evaluations and statistics of those final models, not model.zip itself
+FINAL_SETS=${FINAL_SETS:-"out/seeds/joint-ppo-residual-basis-tv:final-model-records/joint-ppo-residual-basis
+  out/seeds/joint-ppo-n256-8M-l1:final-model-records/joint-ppo-n256-8M-l1 out/seeds/joint-ppo-n256-8M-l1rate:final-model-records/joint-ppo-n256-8M-l1rate
+  out/seeds/joint-ppo-n256-12M-l1sine-fs4:final-model-records/joint-ppo-n256-12M-l1sine-fs4
+  out/seeds/joint-ppo-n256-12M-l1sine-fs4-ms6:final-model-records/joint-ppo-n256-12M-l1sine-fs4-ms6"}
 
 sweeps() {  # 12 Optuna trials each on 4 of the agents' evaluation episodes (the 10 ms pair first, the
             # 1 ms three in a later session)
@@ -36,7 +37,7 @@ sweeps() {  # 12 Optuna trials each on 4 of the agents' evaluation episodes (the
   done
 }
 
-copy_sets() {  # SETS SUFFIX MODEL STATS: each seed's MODEL and STATS -> results/NAME${SUFFIX}-seedK/
+copy_sets() {  # SETS SUFFIX MODEL STATS: each seed's MODEL and STATS -> results/STUDY/NAME${SUFFIX}-seedK/
   shopt -s nullglob  # a set whose folder is not here is skipped
   for set in $1; do
     for d in "${set%%:*}"/seed*/; do
@@ -55,14 +56,14 @@ copy() {  # the trained seeds' best models (and of FINAL_SETS the final ones), w
 benchmark() {
   local scen=(thesis-6 thesis-7 thesis-8 thesis-9 thesis-10 thesis-11 thesis-12 thesis-13 thesis-14 thesis-15
               sticky-steps mismatch-mass-heavy mismatch-mass-light mismatch-ps-high mismatch-ps-low)
-  nice -n 10 $PMA benchmark --agent results/joint-ppo-n256-seed* results/joint-ppo-n256-4M-seed* \
-                results/joint-ppo-residual-cw-seed* results/joint-ppo-residual-cw-16k-seed* \
-                results/joint-ppo-residual-basis-seed* results/joint-ppo-residual-basis-final-seed* \
-                results/joint-ppo-n256-8M-l1-seed* results/joint-ppo-n256-8M-l1-final-seed* \
-                results/joint-ppo-n256-8M-l1rate-seed* results/joint-ppo-n256-8M-l1rate-final-seed* \
-                results/joint-ppo-n256-8M-l1sine-fs4-seed* \
-                results/joint-ppo-n256-12M-l1sine-fs4-seed* results/joint-ppo-n256-12M-l1sine-fs4-final-seed* \
-                results/joint-ppo-n256-12M-l1sine-fs4-ms6-seed* results/joint-ppo-n256-12M-l1sine-fs4-ms6-final-seed* \
+  nice -n 10 $PMA benchmark --agent results/plain-seeds/joint-ppo-n256-seed* results/plain-seeds/joint-ppo-n256-4M-seed* \
+                results/residual-seeds/joint-ppo-residual-cw-seed* results/residual-seeds/joint-ppo-residual-cw-16k-seed* \
+                results/residual-agent/joint-ppo-residual-basis-seed* results/final-model-records/joint-ppo-residual-basis-final-seed* \
+                results/plain-seeds/joint-ppo-n256-8M-l1-seed* results/final-model-records/joint-ppo-n256-8M-l1-final-seed* \
+                results/plain-seeds/joint-ppo-n256-8M-l1rate-seed* results/final-model-records/joint-ppo-n256-8M-l1rate-final-seed* \
+                results/plain-seeds/joint-ppo-n256-8M-l1sine-fs4-seed* \
+                results/plain-seeds/joint-ppo-n256-12M-l1sine-fs4-seed* results/final-model-records/joint-ppo-n256-12M-l1sine-fs4-final-seed* \
+                results/plain-agent/joint-ppo-n256-12M-l1sine-fs4-ms6-seed* results/final-model-records/joint-ppo-n256-12M-l1sine-fs4-ms6-final-seed* \
     --baselines flatness-oracle flatness-nominal pid flatness-oracle@10ms flatness-nominal@10ms pid@10ms \
                 results/sweeps/flatness-nominal-10ms-tuned results/sweeps/pid-10ms-tuned \
                 results/sweeps/flatness-nominal-1ms-tuned results/sweeps/pid-1ms-tuned \
@@ -74,7 +75,7 @@ benchmark() {
 import csv
 from pathlib import Path
 rows = list(csv.DictReader(open("docs/benchmark/seeds/runs.csv")))
-for d in sorted(Path("results").glob("joint-ppo-*-seed*")):
+for d in sorted(Path("results").glob("*/joint-ppo-*-seed*")):
     mine = [r for r in rows if r["policy"] == d.name]
     if not mine:  # a folder of another study (the frame stack's)
         continue
@@ -83,7 +84,7 @@ for d in sorted(Path("results").glob("joint-ppo-*-seed*")):
         w.writeheader()
         w.writerows(mine)
 PY
-  python scripts/training_table.py results | grep -E "^\|( agent |---| joint-ppo-n256| joint-ppo-residual-cw| joint-ppo-residual-basis)" \
+  python scripts/training_table.py results/plain-agent results/plain-seeds results/residual-agent results/residual-seeds results/final-model-records | grep -E "^\|( agent |---| joint-ppo-n256| joint-ppo-residual-cw| joint-ppo-residual-basis)" \
     > docs/benchmark/seeds/training.md
 }
 

@@ -1,6 +1,7 @@
-"""Print the Markdown table of the trained agents in results/ (from each config.yml and evaluations.npz).
+"""Print the Markdown table of the trained agents in the given study folders of results/ (from each
+config.yml and evaluations.npz), sorted by agent name.
 
-Usage: python scripts/training_table.py [results]
+Usage: python scripts/training_table.py [FOLDER ...]   (default: results/rl-benchmark)
 """
 
 from __future__ import annotations
@@ -12,11 +13,12 @@ import numpy as np
 import yaml
 
 
-def main(root: str = "results") -> None:
+def main(*roots: str) -> None:
     print("| agent | algo | residual | seed | control period | steps done | wall [min] | CPU [min] "
           "| steps/s (wall) | best eval reward (at step) | last eval reward | git revision |")
     print("|---|---|---|---|---|---|---|---|---|---|---|---|")
-    for cfg_path in sorted(Path(root).glob("*/config.yml")):
+    configs = [p for root in roots or ("results/rl-benchmark",) for p in Path(root).glob("*/config.yml")]
+    for cfg_path in sorted(configs, key=lambda p: p.parent.name):
         c = yaml.safe_load(cfg_path.read_text())
         hp = c["hyperparams"]
         ev = cfg_path.parent / "evaluations.npz"

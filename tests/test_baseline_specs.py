@@ -21,7 +21,7 @@ def test_names():
     for bad in ("pid@2.5ms", "flatness@10ms", "ppo", "pid@0ms"):
         with pytest.raises(ValueError, match="not allowed|multiple"):
             baseline_specs.parse(bad)
-    assert not baseline_specs.is_baseline("results/joint-ppo")
+    assert not baseline_specs.is_baseline("results/rl-benchmark/joint-ppo")
     assert baseline_specs.is_baseline("pid@3.5ms")  # so the benchmark reports the period, not a folder
 
 

@@ -102,7 +102,7 @@ def test_incomplete_agent_folder_fails_at_once(config, fragment, tmp_path):
 
 
 @pytest.mark.parametrize("command", [["train", "--algo", "ppo"],
-                                     ["benchmark", "--agent", "results/joint-ppo"]])
+                                     ["benchmark", "--agent", "results/rl-benchmark/joint-ppo"]])
 def test_agents_without_the_train_extra_say_what_to_install(command, tmp_path):
     """``pma-gym train`` / ``benchmark --agent`` where SB3 cannot be imported (hidden through
     ``sys.modules``): one line, before any run."""
