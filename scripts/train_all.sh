@@ -9,7 +9,7 @@
 # `--vec-env dummy` was the default then (now `auto`, the batched env for plain agents).
 #
 # Usage: scripts/train_all.sh [pair]   pair = 1 | 2 | 3 (default: all, pairs in sequence)
-# Writes into out/results (ignored by git); OUT=results regenerates the committed folders.
+# Writes into out/results (ignored by git); OUT=results/rl-benchmark regenerates the committed folders.
 # TRAIN='python -m train' is what ran; TRAIN defaults to the equivalent `pma-gym train`.
 set -euo pipefail
 cd "$(dirname "$0")/.."

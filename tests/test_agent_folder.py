@@ -22,7 +22,8 @@ torch = pytest.importorskip("torch")
 torch.set_num_threads(1)
 
 ROOT = Path(__file__).resolve().parent.parent
-AGENT = ROOT / "results" / "rl-benchmark" / "joint-ppo"  # the smallest committed agent (PPO, normalised observations)
+# the smallest committed agent (PPO, normalised observations)
+AGENT = ROOT / "results" / "rl-benchmark" / "joint-ppo"
 
 
 class _Touch:
