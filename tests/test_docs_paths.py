@@ -1,7 +1,7 @@
-"""What the README, results/README.md and docs/ name exists: every `results/...` path, every agent a
-`--agent` command names (loaded with the benchmark's own loader, nothing run), every relative link
-and its anchor. And results/ keeps agents and records apart: a `joint-*` folder is a loadable agent
-unless it lives under results/final-model-records/.
+"""What the README, results/README.md, examples/README.md and docs/ name exists: every `results/...`
+path, every agent a `--agent` command names (loaded with the benchmark's own loader, nothing run),
+every relative link and its anchor. And results/ keeps agents and records apart: a `joint-*` folder
+is a loadable agent unless it lives under results/final-model-records/.
 """
 
 from __future__ import annotations
@@ -14,7 +14,8 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-PAGES = sorted([ROOT / "README.md", ROOT / "results" / "README.md", *(ROOT / "docs").rglob("*.md")])
+PAGES = sorted([ROOT / "README.md", ROOT / "results" / "README.md", ROOT / "examples" / "README.md",
+                *(ROOT / "docs").rglob("*.md")])
 RECORDS = ROOT / "results" / "final-model-records"
 
 # a results/ path as the pages write it; braces ({0,1}) and globs (*) are expanded below
