@@ -157,7 +157,6 @@ def test_folders_named_like_agents_are_agents():
     """A `joint-*` folder is loadable (its files checked by the loader, without torch), or a record."""
     from train.agent import agent_files
 
-    pytest.importorskip("yaml")
     folders = sorted(p for p in (ROOT / "results").glob("*/joint-*") if p.is_dir())
     assert len(folders) > 20
     for folder in folders:
