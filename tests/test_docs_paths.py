@@ -14,7 +14,7 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-PAGES = sorted([ROOT / "README.md", ROOT / "results" / "README.md", ROOT / "examples" / "README.md",
+PAGES = sorted([ROOT / "README.md", *(ROOT / "results").rglob("README.md"), ROOT / "examples" / "README.md",
                 *(ROOT / "docs").rglob("*.md")])
 RECORDS = ROOT / "results" / "final-model-records"
 
