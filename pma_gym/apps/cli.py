@@ -32,22 +32,39 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def interrupted(exc: BaseException) -> bool:
+    """Whether ``exc`` is Ctrl-C: a KeyboardInterrupt, or the SystemError a compiled (numba) call
+    returns when the interrupt lands inside it ("returned a result with an exception set", the
+    KeyboardInterrupt as its cause)."""
+    seen: set[int] = set()
+    while exc is not None and id(exc) not in seen:
+        if isinstance(exc, KeyboardInterrupt):
+            return True
+        if not isinstance(exc, SystemError):
+            return False
+        seen.add(id(exc))
+        exc = exc.__cause__ or exc.__context__
+    return False
+
+
 def main(argv: list[str] | None = None) -> int:
-    parser = build_parser()
-    args = parser.parse_args(argv)
+    command = "pma-gym"
     try:
+        args = build_parser().parse_args(argv)
+        command = f"pma-gym {args.command}"
         return int(args.func(args) or 0)
-    except KeyboardInterrupt:  # the output folder, if any, is left as it was (apps.output)
-        print(f"pma-gym {args.command}: interrupted; an unfinished output folder is not kept",
-              file=sys.stderr)
+    except (KeyboardInterrupt, SystemError) as exc:  # the output folder, if any, is left as it was
+        if not interrupted(exc):
+            raise
+        print(f"{command}: interrupted; an unfinished output folder is not kept", file=sys.stderr)
         return 130
     except (ValueError, ModuleNotFoundError) as exc:  # one line
-        print(f"pma-gym {args.command}: error: {exc}", file=sys.stderr)
+        print(f"{command}: error: {exc}", file=sys.stderr)
         return 2
     except OSError as exc:  # FileNotFoundError names the file; others: reason and file
         msg = str(exc) if isinstance(exc, FileNotFoundError) or not exc.strerror else \
             f"{exc.strerror}: {exc.filename!r}" if exc.filename else exc.strerror
-        print(f"pma-gym {args.command}: error: {msg}", file=sys.stderr)
+        print(f"{command}: error: {msg}", file=sys.stderr)
         return 2
 
 

@@ -27,7 +27,10 @@ def load_params(path: str | Path | None) -> dict[str, float]:
     if not path.is_file():
         raise FileNotFoundError(f"parameter file {str(path)!r} does not exist")
     try:
-        data = yaml.safe_load(path.read_text())
+        data = yaml.safe_load(path.read_text(encoding="utf-8"))
+    except UnicodeDecodeError as exc:
+        raise ValueError(f"parameter file {str(path)!r} is not text (byte {exc.start} is not UTF-8); "
+                         "expected YAML of parameter names and numbers (e.g. 'c: 1.3e-07')") from None
     except yaml.YAMLError as exc:
         raise ValueError(f"parameter file {str(path)!r} is not valid YAML: {exc}") from None
     if data is None:

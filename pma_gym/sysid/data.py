@@ -9,6 +9,7 @@ the first bad row (row 1 = the first data row under the header), so that no fit 
 from __future__ import annotations
 
 import csv
+import io
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -43,6 +44,11 @@ class Recording:
 
 def _bad_row(ok: np.ndarray) -> int:
     return int(np.flatnonzero(~ok)[0]) + 1
+
+
+def _num(x: float) -> str:
+    """A value as a message prints it: the plain float (``4.0``, not ``np.float64(4.0)``)."""
+    return repr(float(x))
 
 
 def check_recording(
@@ -91,7 +97,7 @@ def check_recording(
         finite = np.isfinite(data[c])
         if not finite.all():
             row = _bad_row(finite)
-            raise ValueError(f"column {c!r} row {row}: {data[c][row - 1]!r} is not a finite number")
+            raise ValueError(f"column {c!r} row {row}: {_num(data[c][row - 1])} is not a finite number")
     if n < max(n_params, 2):
         raise ValueError(
             f"{n} samples are fewer than the {max(n_params, 2)} needed (at least one per fitted "
@@ -101,20 +107,21 @@ def check_recording(
     if not increasing.all():
         row = _bad_row(increasing) + 1
         raise ValueError(
-            f"column 't' row {row}: time {data['t'][row - 1]!r} s does not increase "
-            f"(previous row {data['t'][row - 2]!r} s)"
+            f"column 't' row {row}: time {_num(data['t'][row - 1])} s does not increase "
+            f"(previous row {_num(data['t'][row - 2])} s)"
         )
     in_range = np.abs(data["u"]) <= u_max
     if not in_range.all():
         row = _bad_row(in_range)
         raise ValueError(
-            f"column 'u' row {row}: voltage {data['u'][row - 1]!r} V is outside the valve range "
+            f"column 'u' row {row}: voltage {_num(data['u'][row - 1])} V is outside the valve range "
             f"[-{u_max:g}, {u_max:g}] V"
         )
     positive = data["p"] > 0
     if not positive.all():
         row = _bad_row(positive)
-        raise ValueError(f"column 'p' row {row}: pressure {data['p'][row - 1]!r} Pa must be > 0 (absolute)")
+        raise ValueError(f"column 'p' row {row}: pressure {_num(data['p'][row - 1])} Pa must be > 0 "
+                         "(absolute)")
     lo, hi = float(params.z_min), float(params.z0 if plant == "joint" else params.z_upper)
     if plant == "joint":
         z = joint_length(data["alpha"], params)
@@ -123,7 +130,7 @@ def check_recording(
         if not ok.all():
             row = _bad_row(ok)
             raise ValueError(
-                f"column 'alpha' row {row}: angle {data['alpha'][row - 1]!r} rad is outside the joint's "
+                f"column 'alpha' row {row}: angle {_num(data['alpha'][row - 1])} rad is outside the joint's "
                 f"working range ({a_lo:g}, {a_hi:g}) rad (lengths z_min ... z0)"
             )
     else:
@@ -132,7 +139,7 @@ def check_recording(
         if not ok.all():
             row = _bad_row(ok)
             raise ValueError(
-                f"column 'z' row {row}: length {z[row - 1]!r} m is outside the plant's working range "
+                f"column 'z' row {row}: length {_num(z[row - 1])} m is outside the plant's working range "
                 f"({lo:g}, {hi:g}) m (z_min, min(z_max, h/sqrt(3)))"
             )
     return Recording(plant, data["t"], data["u"], data["p"], data[out], np.asarray(z, dtype=float))
@@ -143,29 +150,41 @@ def read_csv(path: str | Path) -> dict[str, np.ndarray]:
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"data file {str(path)!r} does not exist")
-    with path.open(newline="") as fh:
-        reader = csv.reader(fh)
-        try:
-            header = [h.strip() for h in next(reader)]
-        except StopIteration:
-            raise ValueError(f"{str(path)!r} is empty; expected a header row") from None
-        rows = [r for r in reader if r]
+    name = repr(str(path))
+    expected = "expected a CSV text file with a header row of column names (t, u, p and z or alpha)"
+    try:
+        text = path.read_text(encoding="utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise ValueError(f"data file {name} is not text (byte {exc.start} is not UTF-8); {expected}") \
+            from None
+    if "\0" in text:
+        raise ValueError(f"data file {name} is not text (it holds NUL bytes); {expected}")
+    reader = csv.reader(io.StringIO(text, newline=""))
+    try:
+        header = [h.strip() for h in next(reader)]
+    except StopIteration:
+        raise ValueError(f"data file {name} is empty; {expected}") from None
+    rows = [r for r in reader if r]
     cols: dict[str, list[float]] = {h: [] for h in header}
     for i, row in enumerate(rows, start=1):
         if len(row) != len(header):
-            raise ValueError(f"row {i} has {len(row)} fields, the header has {len(header)}")
+            raise ValueError(f"data file {name} row {i} has {len(row)} fields, the header has {len(header)}")
         for h, cell in zip(header, row, strict=True):
             try:
                 cols[h].append(float(cell))
             except ValueError:
-                raise ValueError(f"column {h!r} row {i}: {cell!r} is not a number") from None
+                raise ValueError(f"data file {name} column {h!r} row {i}: {cell!r} is not a number") from None
     return {h: np.asarray(v) for h, v in cols.items()}
 
 
 def load_recording(path: str | Path, plant: str, params: PMAParams | None = None, u_max: float = 5.0,
                    n_params: int = 0) -> Recording:
-    """``read_csv`` then ``check_recording``."""
-    return check_recording(plant, read_csv(path), params, u_max, n_params)
+    """``read_csv`` then ``check_recording`` (whose messages then name the file)."""
+    columns = read_csv(path)
+    try:
+        return check_recording(plant, columns, params, u_max, n_params)
+    except ValueError as exc:
+        raise ValueError(f"data file {str(path)!r}: {exc}") from None
 
 
 def write_csv(path: str | Path, columns: dict[str, np.ndarray]) -> None:

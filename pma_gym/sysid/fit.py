@@ -150,6 +150,20 @@ def _local_fit(x: np.ndarray, starts: np.ndarray, dt: float, k: int,
     return coef[0], (coef[1] if degree >= 1 else np.zeros_like(coef[0]))
 
 
+def _solve_psd(h: np.ndarray, b: np.ndarray, rtol: float = 1e-10) -> np.ndarray:
+    """x = H^+ b for stacks of symmetric positive semi-definite H (..., n, n) and b (..., n).
+
+    A direction of H below ``rtol`` times its largest eigenvalue is one the data do not move
+    (a load that barely moves leaves the Gauss-Newton matrix singular): the pseudo-inverse gives
+    it no step instead of the LinAlgError (or the huge step) of ``np.linalg.solve``.
+    """
+    evals, evecs = np.linalg.eigh(h)
+    tol = rtol * np.maximum(np.max(np.abs(evals), axis=-1, keepdims=True), 1e-300)
+    inv = np.where(evals > tol, 1.0 / np.where(evals > tol, evals, 1.0), 0.0)
+    coef = np.einsum("...nk,...n->...k", evecs, b) * inv
+    return np.einsum("...nk,...k->...n", evecs, coef)
+
+
 class _Problem:
     """Residuals and the batched Jacobian of the multiple-shooting fit of one recording."""
 
@@ -407,7 +421,7 @@ def _linearised_profile(c: np.ndarray, g: np.ndarray, hw: np.ndarray, weights: n
         return cb
     gb = np.einsum("bw,kwn->bkn", weights, g)
     h = np.einsum("bw,wnl->bnl", weights, hw)
-    return cb - np.einsum("bkn,bkn->bk", gb, np.linalg.solve(h[:, None], gb[..., None])[..., 0])
+    return cb - np.einsum("bkn,bkn->bk", gb, _solve_psd(h[:, None], gb))
 
 
 def _profile_cost(r: np.ndarray, jw: np.ndarray | None) -> np.ndarray:
@@ -437,7 +451,7 @@ def _window_bootstrap(profiles: dict[str, tuple[np.ndarray, np.ndarray]], centre
         if g.shape[2]:
             gb = np.einsum("bw,kwn->bkn", weights, g)
             total = total + gb[rows, pick] - gb[:, centre]
-    delta = -np.linalg.solve(h, total[..., None])[..., 0] if g0.shape[1] else np.zeros((len(rows), 0))
+    delta = -_solve_psd(h, total) if g0.shape[1] else np.zeros((len(rows), 0))
     return picks, costs, delta
 
 
@@ -513,7 +527,7 @@ def fit(rec: Recording, names: list[str] | tuple[str, ...], nominal: PMAParams |
     if not uniform.all():
         row = int(np.flatnonzero(~uniform)[0]) + 2
         raise ValueError(f"column 't' row {row}: the sample time must be uniform (to 1 %); "
-                         f"step {steps_dt[row - 2]!r} s against the median {rec.dt!r} s")
+                         f"step {float(steps_dt[row - 2])!r} s against the median {rec.dt!r} s")
     if len(rec.t) < 2 * len(names):
         raise ValueError(f"{len(rec.t)} samples are too few for {len(names)} parameters")
     sigma = sigma or (noise_std(rec.p), noise_std(rec.z))
@@ -655,7 +669,7 @@ def fit(rec: Recording, names: list[str] | tuple[str, ...], nominal: PMAParams |
             boot = float(boot_sd[j]) if np.isfinite(boot_sd[j]) else math.inf
             std = math.hypot(max(math.sqrt(max(cov[j, j], 0.0)), boot), phase_sd[name])
             weak = null.size and float(np.max(np.abs(null[j]))) > 0.1
-            half = Z95 * std
+            half = min(Z95 * std, 700.0)  # exp() of it stays finite (a near-singular fit)
             ok = not weak and 0 < std and 2 * half <= math.log(max_spread)
             note = "" if ok else ("the data do not move the fit (singular Jacobian)" if weak or std == 0 else
                                   f"the 95 % interval spans more than a factor {max_spread:g}")
