@@ -50,8 +50,8 @@ def test_reward_by_hand(backend: str) -> None:
         pytest.approx(-0.21)
 
 
-def _after(backend, p, z, zdot, before, at_reset=False, k=5, n_steps=10):
-    fn = _rules(backend).after_transition
+def _after(backend, p, z, zdot, before, at_reset=False, k=5, n_steps=10, load="vertical"):
+    fn = _rules(backend, load).after_transition
     table = fast.pack_params(PMAParams())[:, None]
     ref = (0.065, 0.0, 0.0, 0.0)
     if backend == "numba":
@@ -95,6 +95,59 @@ def test_diverged_step_keeps_the_state_from_before(backend: str) -> None:
     assert rules.REASONS[out[0]] == "non_finite_state"
     assert (out[2], out[3], out[4]) == (2.1e5, 0.066, 0.01)
     assert all(np.isfinite(v) for v in out[2:9])
+Z_MIN, Z0 = PMAParams().z_min, PMAParams().z0  # 0.052 m, 0.079 m
+Z_UPPER = min(PMAParams().z_max, PMAParams().h / np.sqrt(3))  # min(0.143, 0.152 / sqrt(3)) = 0.0878 m
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+@pytest.mark.parametrize("load, before, reason", [
+    ("joint", (1.3e5, Z0 - 1e-4, 0.65), "joint_straight"),  # 0.15 ms from straight at 0.65 m/s
+    ("joint", (2e5, Z_MIN + 1e-4, -0.5), "length_below_min"),
+    ("vertical", (2e5, Z_MIN + 1e-4, -0.5), "length_below_min"),
+    ("vertical", (4e5, Z_UPPER - 1e-4, 0.5), "length_above_max"),
+    ("joint", (2e5, 0.065, 0.01), "non_finite_state"),  # 1.4 s from z0 at 0.01 m/s: no limit near
+    ("vertical", (2e5, 0.065, -0.01), "non_finite_state"),
+    ("joint", (2e5, Z0 - 1e-4, -0.65), "non_finite_state"),  # by z0, but moving away from it
+])
+def test_a_diverged_step_names_the_limit_it_ran_into(backend, load, before, reason) -> None:
+    """A step that ends non-finite from a state next to a limit, moving toward it (a Runge-Kutta
+    stage past it, where the load force is undefined), is that limit, not a non-finite state."""
+    out = _after(backend, np.nan, np.nan, np.nan, before, load=load)
+    assert rules.REASONS[out[0]] == reason
+    assert out[2:5] == before and all(np.isfinite(v) for v in out[2:9])
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+@pytest.mark.parametrize("load, z, reason", [
+    ("joint", Z0, "joint_straight"), ("joint", Z_MIN, "length_below_min"),
+    ("vertical", Z_MIN, "length_below_min"), ("vertical", Z_UPPER, "length_above_max"),
+])
+def test_a_state_at_each_limit_names_it(backend, load, z, reason) -> None:
+    with np.errstate(all="ignore"):  # at the limit the load force is undefined (by design)
+        assert rules.REASONS[_after(backend, 2e5, z, 0.0, (2e5, 0.065, 0.0), load=load)[0]] == reason
+
+
+@pytest.mark.parametrize("env_id", ["pma_gym/PMAJoint-v0", "pma_gym/PMALength-v0"])
+def test_random_actions_end_at_a_named_limit_not_a_non_finite_state(env_id) -> None:
+    """Random voltages drive the load into its limits; every end names the limit (the reported
+    state is finite, so "non_finite_state" would be a mislabel)."""
+    import gymnasium as gym
+
+    env = gym.make(env_id)
+    env.action_space.seed(0)
+    reasons = []
+    for episode in range(30):
+        env.reset(seed=episode)
+        while True:
+            _, _, terminated, truncated, info = env.step(env.action_space.sample())
+            if terminated or truncated:
+                reasons.append(info.get("termination_reason", "truncated"))
+                assert all(np.isfinite(info[k]) for k in ("p", "z", "zdot"))
+                break
+    assert "non_finite_state" not in reasons
+    assert len([r for r in reasons if r != "truncated"]) >= 10  # the premise: the limits are hit
+
+
 @pytest.mark.parametrize("backend", BACKENDS)
 def test_step_rules_match_plant(backend: str) -> None:
     """The rules after the integrator (stick, zdot held, the plant's own acceleration, output)

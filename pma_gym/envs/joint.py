@@ -55,8 +55,9 @@ class PMAJointEnv(JointMixin, PMAEnv):
     Terminated when z <= z_min (alpha >= 1.505 rad), z >= z0 (the joint straightens, alpha = 0,
     where Fext is undefined), z >= min(z_max, h/sqrt(3)), or a non-finite state, with
     ``info["termination_reason"]``; truncated at the scenario's end. Fext grows without bound as
-    z -> z0, so a step that straightens the joint may end with a Runge-Kutta stage beyond z0 and
-    report ``"non_finite_state"`` rather than ``"joint_straight"``; the observation stays finite.
+    z -> z0: a step that straightens the joint may end with a Runge-Kutta stage beyond z0 and a
+    non-finite state, and is reported as ``"joint_straight"`` too (the state from before the step
+    would reach z0 within ``pma_gym.envs.rules.REACH`` at its velocity); the observation stays finite.
 
     ## Info
 

@@ -36,6 +36,10 @@ REASONS: tuple[str | None, ...] = (
 )
 RUNNING, NON_FINITE, BELOW_MIN, JOINT_STRAIGHT, ABOVE_MAX = range(5)
 
+#: a step that diverges from a state this close in time to a limit at its velocity [s] (ten plant
+#: steps of 1 ms) ran into that limit: an integrator stage past it found the load force undefined
+REACH = 0.01
+
 # Observation scaling: (centre, half-range) of each entry; the output's is per plant kind
 # (``pma_gym.plants``). The working range and the thesis references land in about [-1, 1].
 P_CENTRE, P_SPAN = 3.0e5, 2.0e5  # Pa
@@ -62,8 +66,10 @@ def outcome(
 
     * A plant ``at_reset`` (just reset, as the batched env's autoreset does) keeps the state it
       was reset to, whatever the integrator made of it.
-    * Termination: a finite length past the working range names the cause, else a non-finite
-      state ends the episode; never at a reset (``at_reset``).
+    * Termination: a finite length past the working range names the cause; a step whose length
+      diverged from a state that would reach a limit within ``REACH`` at its velocity names that
+      limit (a Runge-Kutta stage past it, where the load force is undefined); else a non-finite
+      state ends the episode. Never at a reset (``at_reset``).
     * A step that diverged keeps, entry by entry, the values from before the step (never NaN).
     * Stick (Karnopp, where ``karnopp``): the load is held, the velocity reported as zero, and
       the acceleration is the plant's own, zero in stick (what the thesis controller measures).
@@ -74,6 +80,7 @@ def outcome(
     z = np.where(at_reset, z_before, z)
     zdot = np.where(at_reset, zdot_before, zdot)
     finite = np.isfinite(p) & np.isfinite(z) & np.isfinite(zdot)
+    z_finite = np.isfinite(z)
     code = range_code(z, par)
     code = np.where((code == RUNNING) & ~finite, NON_FINITE, code)
     code = np.where(at_reset, RUNNING, code)
@@ -83,6 +90,8 @@ def outcome(
     zdot = np.where(np.isfinite(zdot), zdot, zdot_before)
     rc = range_code(z, par)
     code = np.where(diverged & (rc != RUNNING), rc, code)
+    ahead = range_code(z_before + zdot_before * REACH, par)  # the limit the load was running into
+    code = np.where((code == NON_FINITE) & ~z_finite & (ahead != RUNNING), ahead, code)
     f_net = net_force(load_force(z, par), muscle_force(p, z, par), z, par)
     slip = ~(karnopp_stuck(zdot, f_net, par) & karnopp)
     stuck = ~slip & (code == RUNNING)
