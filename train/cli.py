@@ -21,17 +21,21 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--out", required=True,
                    help="output folder (e.g. out/my-agent), replaced as a whole when training completes")
     p.add_argument("--residual", action="store_true",
-                   help="learn a correction added to the nominal flatness controller's voltage")
+                   help="learn on top of the nominal flatness controller, as the YAML's 'residual' entry "
+                        "sets it (train/residual.py): PPO on PMAJoint-v0 learns a weight in [0, 1] that "
+                        "blends its voltage toward a faster flatness controller's (triple pole -35 1/s); "
+                        "the other algorithms and envs, a correction of up to 1 V added to its voltage")
     p.add_argument("--control-period", type=float, default=None, help="agent step [s] (YAML default 0.01)")
-    p.add_argument("--n-envs", type=int, default=None)
+    p.add_argument("--n-envs", type=int, default=None,
+                   help="envs stepped together (default: the YAML n_envs)")
     p.add_argument("--hp", nargs="*", default=[], metavar="KEY=VALUE", help="override hyperparameters")
     p.add_argument("--hp-from", default=None, metavar="DIR",
                    help="start from the best configuration of a `pma-gym sweep` folder (--hp on top)")
     p.add_argument("--tensorboard", action="store_true", help="write TensorBoard logs to OUT/tb")
     p.add_argument("--threads", type=int, default=1, help="torch.set_num_threads (1 measured best)")
     p.add_argument("--vec-env", default="auto", choices=("auto", "dummy", "batched"),
-                   help="the batched vector env ('auto' picks it; residual agents too) or SB3's "
-                        "DummyVecEnv over single envs")
+                   help="the batched vector env (what 'auto', the default, picks; residual agents too) or "
+                        "SB3's DummyVecEnv over single envs")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--verbose", type=int, default=0)
     p.add_argument("--params", default=None, metavar="FILE",

@@ -397,21 +397,24 @@ def register(subparsers: Any) -> None:
     p.add_argument("--out", default=None, help="folder (default out/sweeps/NAME)")
     p.add_argument("--algo", default="ppo", choices=ALGOS)
     p.add_argument("--env", default="pma_gym/PMAJoint-v0", choices=ENV_IDS)
-    p.add_argument("--residual", action="store_true")
+    p.add_argument("--residual", action="store_true",
+                   help="residual agents (as `pma-gym train --residual`)")
     p.add_argument("--baseline", default="flatness-nominal", help="kind baseline: the controller to tune")
     p.add_argument("--control-period", type=float, default=None,
                    help="kind baseline: hold the controller's voltage this long [s] (e.g. 0.01)")
-    p.add_argument("--trials", type=int, default=8, help="kinds hp and baseline: number of trials")
+    p.add_argument("--trials", type=int, default=8,
+                   help="kinds hp and baseline: number of trials (default 8)")
     p.add_argument("--seeds", nargs="*", type=int, default=None, help="kind seeds: the training seeds")
-    p.add_argument("--timesteps", type=int, default=1_000_000, help="training budget per trial")
+    p.add_argument("--timesteps", type=int, default=1_000_000,
+                   help="training budget per trial (default 1000000)")
     p.add_argument("--max-minutes", type=float, default=None, help="wall-clock budget per trial")
     p.add_argument("--grace", type=int, default=None,
                    help="kind hp: steps before ASHA may stop a trial (default timesteps / 4)")
     p.add_argument("--hp", nargs="*", default=[], metavar="KEY=VALUE", help="fixed overrides of every trial")
     p.add_argument("--hp-from", default=None, metavar="DIR", help="start from a sweep's best configuration")
     p.add_argument("--space", default=None, help="search space YAML (default train/hyperparams/sweep.yml)")
-    p.add_argument("--episodes", type=int, default=8, help="kind baseline: evaluation episodes")
-    p.add_argument("--num-cpus", type=int, default=2, help="embedded Ray: CPUs (one per trial)")
+    p.add_argument("--episodes", type=int, default=8, help="kind baseline: evaluation episodes (default 8)")
+    p.add_argument("--num-cpus", type=int, default=2, help="embedded Ray: CPUs (one per trial; default 2)")
     p.add_argument("--concurrent", type=int, default=None, help="trials at once (default --num-cpus)")
     p.add_argument("--address", default=None,
                    help="join a running Ray cluster (e.g. auto or ray://HOST:10001) instead of starting one")

@@ -473,15 +473,19 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help=f"{list(BASELINES)}, NAME@10ms (zero-order hold at that period) or a "
                         "`pma-gym sweep --kind baseline` folder (default: the three at 1 ms)")
     p.add_argument("--scenarios", nargs="+", default=None, help="default: thesis-2..15 + held-out")
-    p.add_argument("--seeds", nargs="+", type=int, default=[0, 1, 2])
-    p.add_argument("--which", default="best", choices=("best", "final"), help="agent checkpoint")
+    p.add_argument("--seeds", nargs="+", type=int, default=[0, 1, 2],
+                   help="seeds of the held-out scenarios, which draw their plants (default 0 1 2; a thesis "
+                        "scenario runs once)")
+    p.add_argument("--which", default="best", choices=("best", "final"),
+                   help="agent checkpoint (default best)")
     p.add_argument("--plot-scenario", nargs="+", default=None,
                    help="trajectory plot(s), scenarios of the run (default thesis-7, else the first)")
     p.add_argument("--out", default="out/benchmark",
                    help="output folder, replaced as a whole when the run completes (default out/benchmark)")
     p.add_argument("--quick", action="store_true", help=f"only {list(QUICK_SCENARIOS)}, one seed")
     p.add_argument("--no-plots", action="store_true")
-    p.add_argument("--jobs", type=int, default=1, help="worker processes (each run is independent)")
+    p.add_argument("--jobs", type=int, default=1,
+                   help="worker processes (each run is independent; default 1)")
     p.add_argument("--no-progress", action="store_true")
     p.add_argument("--params", default=None, metavar="FILE",
                    help="YAML of the plant's parameters (e.g. `pma-gym identify`'s params.yaml) under every "

@@ -31,8 +31,11 @@ def register(subparsers) -> None:
     ex.add_argument("--dt", type=float, default=1e-3, help="sample time [s] (default 0.001)")
     ex.add_argument("--seed", type=int, default=0)
     ex.add_argument("--plant", choices=("length", "joint"), default="length")
-    ex.add_argument("--out", default="out/identify/excitation.csv", help="CSV to write")
-    ex.add_argument("--simulate", action="store_true", help="simulate the rig; write t,u,p,z|alpha")
+    ex.add_argument("--out", default="out/identify/excitation.csv",
+                    help="CSV to write (default out/identify/excitation.csv)")
+    ex.add_argument("--simulate", action="store_true",
+                    help="simulate the rig, the signal added to a stabilising state feedback; write the "
+                         "applied voltage and the sensors' readings: t,u,p,z|alpha")
     ex.add_argument("--params", help="YAML of the simulated rig's parameters (overrides of Table 4.1)")
     ex.add_argument("--noise-p", type=float, default=200.0, help="pressure noise std [Pa] (default 200)")
     ex.add_argument("--noise-y", type=float, default=None,
@@ -47,8 +50,10 @@ def register(subparsers) -> None:
     idf.add_argument("data", help="CSV with columns t, u, p and z (length) or alpha (joint)")
     idf.add_argument("--plant", choices=("length", "joint"), default="length")
     idf.add_argument("--fit", default="c,chi,K,C,F_thr",
-                     help=f"comma-separated parameters to fit, from {','.join(FITTABLE)}")
-    idf.add_argument("--params", help="YAML of known parameters (overrides of Table 4.1)")
+                     help=f"comma-separated parameters to fit, from {','.join(FITTABLE)} "
+                          "(default c,chi,K,C,F_thr)")
+    idf.add_argument("--params", help="YAML of known parameters (overrides of Table 4.1; a fitted one "
+                                      "starts from its value there)")
     idf.add_argument("--window", type=float, default=0.1, help="last shooting window [s] (default 0.1)")
     idf.add_argument("--u-max", type=float, default=5.0, help="valve voltage range [V] (default 5)")
     idf.add_argument("--out", default="out/identify", help="output folder (default out/identify)")
