@@ -201,6 +201,7 @@ class _Problem:
         self.h_state = 1.0
         self.n = len(names)
         self.sim_seconds, self.plant_steps = 0.0, 0
+        self.one_sided = np.zeros(self.n, dtype=bool)  # set by jac_windows
         self._cache: dict[bytes, tuple[np.ndarray, np.ndarray]] = {}
         self.a_best, self.best_cost, self.inner_iters = np.zeros(3 * self.nw), math.inf, 4
 
@@ -347,6 +348,11 @@ class _Problem:
         sim = self.simulate(sets, states)
         r = self._residuals(sim).reshape(2, self.w + 1, len(sets), self.nw)
         d = (r[:, :, 0:-1:2] - r[:, :, 1:-1:2])  # (2, W+1, n+3, nw): up minus down
+        up, down = (np.sqrt(np.sum(x * x, axis=(0, 1, 3))) for x in
+                    (r[:, :, 0:2 * self.n:2] - r[:, :, -1:], r[:, :, -1:] - r[:, :, 1:2 * self.n:2]))
+        # a parameter that moves the residuals one way only sits on a kink of the cost (e.g. where
+        # the stuck load of a recording that barely moves would start to slip): bounded, not measured
+        self.one_sided = np.minimum(up, down) < 0.1 * np.maximum(up, down)
         jt = d[:, :, :self.n] / (2 * self.h[None, None, :, None])
         jn = d[:, :, self.n:] / (2 * self.h_state)
         jt = jt.transpose(3, 0, 1, 2).reshape(self.nw, -1, self.n)  # per window
@@ -490,12 +496,23 @@ def _phase_refit(rec: Recording, rest: list[str], thresholds: list[str], current
         refit = _Problem(rec, rest, nominal.with_changes(**fixed), window, sigma, backend, friction, offset,
                          keep)
         refit.inner_iters, refit.a_best = 8, states
-        bound = np.full(len(rest), math.log(20.0))
-        sol = scipy.optimize.least_squares(refit.fun, sol_x, jac=refit.jac, bounds=(-bound, bound),
+        sol = scipy.optimize.least_squares(refit.fun, sol_x, jac=refit.jac,
+                                           bounds=_log_bounds(rest, rec, nominal),
                                            method="trf", x_scale=1.0, max_nfev=max_nfev, xtol=1e-8,
                                            ftol=1e-10)
         out.update({n: float(sol.x[j] - sol_x[j]) for j, n in enumerate(rest)})
     return out
+
+
+def _log_bounds(names: list[str], rec: Recording, nominal: PMAParams) -> tuple[np.ndarray, np.ndarray]:
+    """Bounds of the fitted log-ratios: a factor 20 either way, and h no shorter than keeps the
+    recorded lengths and z_min inside the force law's range (h/sqrt(3) above them; PMAParams
+    refuses a set without): a recording that barely moves must not walk the fit out of it."""
+    lo, hi = np.full(len(names), -math.log(20.0)), np.full(len(names), math.log(20.0))
+    if "h" in names:
+        shortest = 1.001 * math.sqrt(3.0) * max(float(nominal.z_min), float(np.max(rec.z)))
+        lo[names.index("h")] = max(lo[names.index("h")], math.log(shortest / float(nominal.h)))
+    return lo, hi
 
 
 def _stages(window: float) -> list[float]:
@@ -539,7 +556,6 @@ def fit(rec: Recording, names: list[str] | tuple[str, ...], nominal: PMAParams |
     thresholds = [n for n in names if n in THRESHOLDS]
     current, states = start, None
     coarse = np.exp(np.linspace(math.log(0.5), math.log(2.0), 25))
-    bound = np.full(len(smooth), math.log(20.0))
     prob = sol = None
     for w in _stages(window):
         # thresholds: the best of a grid (their cost is a staircase: a gradient step stalls on a stair)
@@ -557,7 +573,8 @@ def fit(rec: Recording, names: list[str] | tuple[str, ...], nominal: PMAParams |
             theta = np.log(np.array([float(getattr(current, k)) for k in smooth]) / prob.nom)
             if w == window:
                 keep = prob.flag_outliers(theta)
-            sol = scipy.optimize.least_squares(prob.fun, theta, jac=prob.jac, bounds=(-bound, bound),
+            sol = scipy.optimize.least_squares(prob.fun, theta, jac=prob.jac,
+                                               bounds=_log_bounds(smooth, rec, nominal),
                                                method="trf", x_scale=1.0, max_nfev=max_nfev, xtol=1e-8,
                                                ftol=1e-10)
             prob.fun(sol.x)
@@ -604,8 +621,9 @@ def fit(rec: Recording, names: list[str] | tuple[str, ...], nominal: PMAParams |
         theta = np.log(np.array([float(getattr(current, k)) for k in rest]) / final.nom)
         nfev = sol.nfev
         prob = final
-        sol = scipy.optimize.least_squares(prob.fun, theta, jac=prob.jac, bounds=(-bound[:len(rest)],
-                                           bound[:len(rest)]), method="trf", x_scale=1.0, max_nfev=max_nfev,
+        sol = scipy.optimize.least_squares(prob.fun, theta, jac=prob.jac,
+                                           bounds=_log_bounds(rest, rec, nominal),
+                                           method="trf", x_scale=1.0, max_nfev=max_nfev,
                                            xtol=1e-8, ftol=1e-10)
         sol.nfev += nfev
         prob.fun(sol.x)
@@ -669,9 +687,12 @@ def fit(rec: Recording, names: list[str] | tuple[str, ...], nominal: PMAParams |
             boot = float(boot_sd[j]) if np.isfinite(boot_sd[j]) else math.inf
             std = math.hypot(max(math.sqrt(max(cov[j, j], 0.0)), boot), phase_sd[name])
             weak = null.size and float(np.max(np.abs(null[j]))) > 0.1
+            kink = bool(prob.one_sided[prob.names.index(name)])
             half = min(Z95 * std, 700.0)  # exp() of it stays finite (a near-singular fit)
-            ok = not weak and 0 < std and 2 * half <= math.log(max_spread)
+            ok = not weak and not kink and 0 < std and 2 * half <= math.log(max_spread)
             note = "" if ok else ("the data do not move the fit (singular Jacobian)" if weak or std == 0 else
+                                  "the fit changes one way only (the data bound it on one side: a kink of "
+                                  "the cost, e.g. where the stuck load would start to slip)" if kink else
                                   f"the 95 % interval spans more than a factor {max_spread:g}")
             estimates[name] = Estimate(name, value, value * math.exp(-half), value * math.exp(half), ok, note)
     else:
