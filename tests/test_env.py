@@ -124,8 +124,9 @@ def test_joint_terminates_when_straightened():
         assert np.all(np.isfinite(obs))
         if term:
             break
-    # the joint either lands at z >= z0 or a Runge-Kutta stage crosses z0, where Fext is undefined
-    assert term and info["termination_reason"] in ("joint_straight", "non_finite_state")
+    # the joint lands at z >= z0, or a Runge-Kutta stage crosses z0, where Fext is undefined: both
+    # are the joint straightening
+    assert term and info["termination_reason"] == "joint_straight"
 
 
 def test_reset_options_scenario_and_state():
