@@ -62,8 +62,11 @@ interval combines three standard deviations, in log-ratio:
    of at least the profile interval (grid points within 3.84 residual variances) and the
    bootstrap's 2.5 ... 97.5 % range.
  A parameter whose reduced Jacobian column
-vanishes, or whose 95 % interval spans more than a factor ``max_spread`` (default 1.5: high/low),
-or a threshold whose interval reaches the ends of its grid (x1/max_spread ... x max_spread), is
+vanishes (the Gauss-Newton matrices are inverted on their range only: a load that barely moves
+leaves them singular), whose residuals move one way only (a kink of the cost: the stuck load of
+such a recording starts to slip on one side, the data bound the parameter without measuring it),
+or whose 95 % interval spans more than a factor ``max_spread`` (default 1.5: high/low), or a
+threshold whose interval reaches the ends of its grid (x1/max_spread ... x max_spread), is
 reported as unidentifiable instead of with a number.
 """
 
