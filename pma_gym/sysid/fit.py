@@ -684,6 +684,7 @@ def fit(rec: Recording, names: list[str] | tuple[str, ...], nominal: PMAParams |
         tol = 1e-10 * max(float(evals.max()), 1e-300)
         cov = s2 * (evecs[:, evals > tol] / evals[evals > tol]) @ evecs[:, evals > tol].T
         null = evecs[:, evals <= tol]
+        near = evecs[:, evals <= 1e6 * tol]  # condition number above 1e8: near-singular
         boot_sd = np.std(delta[1:], axis=0)
         for j, name in enumerate(rest):
             value = float(getattr(current, name))
@@ -696,7 +697,9 @@ def fit(rec: Recording, names: list[str] | tuple[str, ...], nominal: PMAParams |
             note = "" if ok else ("the data do not move the fit (singular Jacobian)" if weak or std == 0 else
                                   "the fit changes one way only (the data bound it on one side: a kink of "
                                   "the cost, e.g. where the stuck load would start to slip)" if kink else
-                                  f"the 95 % interval spans more than a factor {max_spread:g}")
+                                  f"the 95 % interval spans more than a factor {max_spread:g}" +
+                                  (" (near-singular Jacobian: the data hardly move it)" if near.size and
+                                   float(np.max(np.abs(near[j]))) > 0.1 else ""))
             estimates[name] = Estimate(name, value, value * math.exp(-half), value * math.exp(half), ok, note)
     else:
         evals = np.zeros(0)
