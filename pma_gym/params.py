@@ -50,6 +50,12 @@ _RANGES: dict[str, tuple[float, bool, float, bool, str]] = {
 PHYSICAL_JOINT: dict[str, float] = {"z0": 0.143, "L": 0.15}
 
 
+def _show(v: Any) -> str:
+    """A value as a message prints it: a scalar as the plain float (``0.044``, not
+    ``np.float64(0.044)``), a batch as its array."""
+    return repr(float(v)) if np.ndim(v) == 0 else repr(v)
+
+
 def _describe(lo: float, lo_inc: bool, hi: float, hi_inc: bool) -> str:
     left = "[" if lo_inc else "("
     right = "]" if hi_inc else ")"
@@ -108,26 +114,27 @@ class PMAParams:
             ok &= (value <= hi) if hi_inc else (value < hi)
             if not np.all(ok):
                 raise ValueError(
-                    f"PMAParams.{name} = {given!r} is outside the allowed range "
+                    f"PMAParams.{name} = {_show(given)} is outside the allowed range "
                     f"{_describe(lo, lo_inc, hi, hi_inc)} {unit}"
                 )
         if np.any(np.asarray(self.ps) <= np.asarray(self.p0)):
             raise ValueError(
-                f"PMAParams.ps = {self.ps!r} Pa must be above the ambient pressure p0 = {self.p0!r} Pa"
+                f"PMAParams.ps = {_show(self.ps)} Pa must be above the ambient pressure "
+                f"p0 = {_show(self.p0)} Pa"
             )
         if np.any(np.asarray(self.z_min) >= np.asarray(self.z_max)):
             raise ValueError(
-                f"PMAParams.z_min = {self.z_min!r} m must be below z_max = {self.z_max!r} m"
+                f"PMAParams.z_min = {_show(self.z_min)} m must be below z_max = {_show(self.z_max)} m"
             )
         if np.any(np.asarray(self.z_min) >= self.z_upper):
             raise ValueError(
-                f"PMAParams.z_min = {self.z_min!r} m must be below the working range's upper end "
-                f"min(z_max, h/sqrt(3)) = {self.z_upper!r} m (h = {self.h!r} m)"
+                f"PMAParams.z_min = {_show(self.z_min)} m must be below the working range's upper end "
+                f"min(z_max, h/sqrt(3)) = {_show(self.z_upper)} m (h = {_show(self.h)} m)"
             )
         if np.any(np.asarray(self.L) <= np.asarray(self.z0)):
             raise ValueError(
-                f"PMAParams.L = {self.L!r} m must be above the relaxation length z0 = {self.z0!r} m "
-                "(thesis 4.3: the muscle must be shorter than the link)"
+                f"PMAParams.L = {_show(self.L)} m must be above the relaxation length "
+                f"z0 = {_show(self.z0)} m (thesis 4.3: the muscle must be shorter than the link)"
             )
 
     # --- derived constants (A.20-A.37), cached per instance: instances are immutable ---

@@ -125,3 +125,14 @@ def test_out_of_range_values_print_plain_numbers(tmp_path, capsys, column, value
     write_csv(data, cols)
     err = _identify_error(tmp_path, capsys, data)
     assert fragment in err and "np.float64" not in err
+
+
+@pytest.mark.parametrize("changes, fragment", [
+    ({"h": 0.07}, "min(z_max, h/sqrt(3)) = 0.0404"),  # 0.07 / sqrt(3) = 0.04041 m
+    ({"c": np.float64(-1.0)}, "PMAParams.c = -1.0 is outside"),
+    ({"ps": 5e4}, "ps = 50000.0 Pa must be above the ambient pressure p0 = 101325.0 Pa"),
+])
+def test_parameter_messages_print_plain_numbers(changes, fragment):
+    with pytest.raises(ValueError) as err:
+        PMAParams(**changes)
+    assert fragment in str(err.value) and "np.float64" not in str(err.value)
