@@ -62,8 +62,11 @@ interval combines three standard deviations, in log-ratio:
    of at least the profile interval (grid points within 3.84 residual variances) and the
    bootstrap's 2.5 ... 97.5 % range.
  A parameter whose reduced Jacobian column
-vanishes, or whose 95 % interval spans more than a factor ``max_spread`` (default 1.5: high/low),
-or a threshold whose interval reaches the ends of its grid (x1/max_spread ... x max_spread), is
+vanishes (the Gauss-Newton matrices are inverted on their range only: a load that barely moves
+leaves them singular), whose residuals move one way only (a kink of the cost: the stuck load of
+such a recording starts to slip on one side, the data bound the parameter without measuring it),
+or whose 95 % interval spans more than a factor ``max_spread`` (default 1.5: high/low), or a
+threshold whose interval reaches the ends of its grid (x1/max_spread ... x max_spread), is
 reported as unidentifiable instead of with a number.
 """
 
@@ -150,6 +153,20 @@ def _local_fit(x: np.ndarray, starts: np.ndarray, dt: float, k: int,
     return coef[0], (coef[1] if degree >= 1 else np.zeros_like(coef[0]))
 
 
+def _solve_psd(h: np.ndarray, b: np.ndarray, rtol: float = 1e-10) -> np.ndarray:
+    """x = H^+ b for stacks of symmetric positive semi-definite H (..., n, n) and b (..., n).
+
+    A direction of H below ``rtol`` times its largest eigenvalue is one the data do not move
+    (a load that barely moves leaves the Gauss-Newton matrix singular): the pseudo-inverse gives
+    it no step instead of the LinAlgError (or the huge step) of ``np.linalg.solve``.
+    """
+    evals, evecs = np.linalg.eigh(h)
+    tol = rtol * np.maximum(np.max(np.abs(evals), axis=-1, keepdims=True), 1e-300)
+    inv = np.where(evals > tol, 1.0 / np.where(evals > tol, evals, 1.0), 0.0)
+    coef = np.einsum("...nk,...n->...k", evecs, b) * inv
+    return np.einsum("...nk,...k->...n", evecs, coef)
+
+
 class _Problem:
     """Residuals and the batched Jacobian of the multiple-shooting fit of one recording."""
 
@@ -187,6 +204,7 @@ class _Problem:
         self.h_state = 1.0
         self.n = len(names)
         self.sim_seconds, self.plant_steps = 0.0, 0
+        self.one_sided = np.zeros(self.n, dtype=bool)  # set by jac_windows
         self._cache: dict[bytes, tuple[np.ndarray, np.ndarray]] = {}
         self.a_best, self.best_cost, self.inner_iters = np.zeros(3 * self.nw), math.inf, 4
 
@@ -333,6 +351,11 @@ class _Problem:
         sim = self.simulate(sets, states)
         r = self._residuals(sim).reshape(2, self.w + 1, len(sets), self.nw)
         d = (r[:, :, 0:-1:2] - r[:, :, 1:-1:2])  # (2, W+1, n+3, nw): up minus down
+        up, down = (np.sqrt(np.sum(x * x, axis=(0, 1, 3))) for x in
+                    (r[:, :, 0:2 * self.n:2] - r[:, :, -1:], r[:, :, -1:] - r[:, :, 1:2 * self.n:2]))
+        # a parameter that moves the residuals one way only sits on a kink of the cost (e.g. where
+        # the stuck load of a recording that barely moves would start to slip): bounded, not measured
+        self.one_sided = np.minimum(up, down) < 0.1 * np.maximum(up, down)
         jt = d[:, :, :self.n] / (2 * self.h[None, None, :, None])
         jn = d[:, :, self.n:] / (2 * self.h_state)
         jt = jt.transpose(3, 0, 1, 2).reshape(self.nw, -1, self.n)  # per window
@@ -407,7 +430,7 @@ def _linearised_profile(c: np.ndarray, g: np.ndarray, hw: np.ndarray, weights: n
         return cb
     gb = np.einsum("bw,kwn->bkn", weights, g)
     h = np.einsum("bw,wnl->bnl", weights, hw)
-    return cb - np.einsum("bkn,bkn->bk", gb, np.linalg.solve(h[:, None], gb[..., None])[..., 0])
+    return cb - np.einsum("bkn,bkn->bk", gb, _solve_psd(h[:, None], gb))
 
 
 def _profile_cost(r: np.ndarray, jw: np.ndarray | None) -> np.ndarray:
@@ -437,7 +460,7 @@ def _window_bootstrap(profiles: dict[str, tuple[np.ndarray, np.ndarray]], centre
         if g.shape[2]:
             gb = np.einsum("bw,kwn->bkn", weights, g)
             total = total + gb[rows, pick] - gb[:, centre]
-    delta = -np.linalg.solve(h, total[..., None])[..., 0] if g0.shape[1] else np.zeros((len(rows), 0))
+    delta = -_solve_psd(h, total) if g0.shape[1] else np.zeros((len(rows), 0))
     return picks, costs, delta
 
 
@@ -476,12 +499,23 @@ def _phase_refit(rec: Recording, rest: list[str], thresholds: list[str], current
         refit = _Problem(rec, rest, nominal.with_changes(**fixed), window, sigma, backend, friction, offset,
                          keep)
         refit.inner_iters, refit.a_best = 8, states
-        bound = np.full(len(rest), math.log(20.0))
-        sol = scipy.optimize.least_squares(refit.fun, sol_x, jac=refit.jac, bounds=(-bound, bound),
+        sol = scipy.optimize.least_squares(refit.fun, sol_x, jac=refit.jac,
+                                           bounds=_log_bounds(rest, rec, nominal),
                                            method="trf", x_scale=1.0, max_nfev=max_nfev, xtol=1e-8,
                                            ftol=1e-10)
         out.update({n: float(sol.x[j] - sol_x[j]) for j, n in enumerate(rest)})
     return out
+
+
+def _log_bounds(names: list[str], rec: Recording, nominal: PMAParams) -> tuple[np.ndarray, np.ndarray]:
+    """Bounds of the fitted log-ratios: a factor 20 either way, and h no shorter than keeps the
+    recorded lengths and z_min inside the force law's range (h/sqrt(3) above them; PMAParams
+    refuses a set without): a recording that barely moves must not walk the fit out of it."""
+    lo, hi = np.full(len(names), -math.log(20.0)), np.full(len(names), math.log(20.0))
+    if "h" in names:
+        shortest = 1.001 * math.sqrt(3.0) * max(float(nominal.z_min), float(np.max(rec.z)))
+        lo[names.index("h")] = max(lo[names.index("h")], math.log(shortest / float(nominal.h)))
+    return lo, hi
 
 
 def _stages(window: float) -> list[float]:
@@ -513,7 +547,7 @@ def fit(rec: Recording, names: list[str] | tuple[str, ...], nominal: PMAParams |
     if not uniform.all():
         row = int(np.flatnonzero(~uniform)[0]) + 2
         raise ValueError(f"column 't' row {row}: the sample time must be uniform (to 1 %); "
-                         f"step {steps_dt[row - 2]!r} s against the median {rec.dt!r} s")
+                         f"step {float(steps_dt[row - 2])!r} s against the median {rec.dt!r} s")
     if len(rec.t) < 2 * len(names):
         raise ValueError(f"{len(rec.t)} samples are too few for {len(names)} parameters")
     sigma = sigma or (noise_std(rec.p), noise_std(rec.z))
@@ -525,7 +559,6 @@ def fit(rec: Recording, names: list[str] | tuple[str, ...], nominal: PMAParams |
     thresholds = [n for n in names if n in THRESHOLDS]
     current, states = start, None
     coarse = np.exp(np.linspace(math.log(0.5), math.log(2.0), 25))
-    bound = np.full(len(smooth), math.log(20.0))
     prob = sol = None
     for w in _stages(window):
         # thresholds: the best of a grid (their cost is a staircase: a gradient step stalls on a stair)
@@ -543,7 +576,8 @@ def fit(rec: Recording, names: list[str] | tuple[str, ...], nominal: PMAParams |
             theta = np.log(np.array([float(getattr(current, k)) for k in smooth]) / prob.nom)
             if w == window:
                 keep = prob.flag_outliers(theta)
-            sol = scipy.optimize.least_squares(prob.fun, theta, jac=prob.jac, bounds=(-bound, bound),
+            sol = scipy.optimize.least_squares(prob.fun, theta, jac=prob.jac,
+                                               bounds=_log_bounds(smooth, rec, nominal),
                                                method="trf", x_scale=1.0, max_nfev=max_nfev, xtol=1e-8,
                                                ftol=1e-10)
             prob.fun(sol.x)
@@ -590,8 +624,9 @@ def fit(rec: Recording, names: list[str] | tuple[str, ...], nominal: PMAParams |
         theta = np.log(np.array([float(getattr(current, k)) for k in rest]) / final.nom)
         nfev = sol.nfev
         prob = final
-        sol = scipy.optimize.least_squares(prob.fun, theta, jac=prob.jac, bounds=(-bound[:len(rest)],
-                                           bound[:len(rest)]), method="trf", x_scale=1.0, max_nfev=max_nfev,
+        sol = scipy.optimize.least_squares(prob.fun, theta, jac=prob.jac,
+                                           bounds=_log_bounds(rest, rec, nominal),
+                                           method="trf", x_scale=1.0, max_nfev=max_nfev,
                                            xtol=1e-8, ftol=1e-10)
         sol.nfev += nfev
         prob.fun(sol.x)
@@ -649,16 +684,22 @@ def fit(rec: Recording, names: list[str] | tuple[str, ...], nominal: PMAParams |
         tol = 1e-10 * max(float(evals.max()), 1e-300)
         cov = s2 * (evecs[:, evals > tol] / evals[evals > tol]) @ evecs[:, evals > tol].T
         null = evecs[:, evals <= tol]
+        near = evecs[:, evals <= 1e6 * tol]  # condition number above 1e8: near-singular
         boot_sd = np.std(delta[1:], axis=0)
         for j, name in enumerate(rest):
             value = float(getattr(current, name))
             boot = float(boot_sd[j]) if np.isfinite(boot_sd[j]) else math.inf
             std = math.hypot(max(math.sqrt(max(cov[j, j], 0.0)), boot), phase_sd[name])
             weak = null.size and float(np.max(np.abs(null[j]))) > 0.1
-            half = Z95 * std
-            ok = not weak and 0 < std and 2 * half <= math.log(max_spread)
+            kink = bool(prob.one_sided[prob.names.index(name)])
+            half = min(Z95 * std, 700.0)  # exp() of it stays finite (a near-singular fit)
+            ok = not weak and not kink and 0 < std and 2 * half <= math.log(max_spread)
             note = "" if ok else ("the data do not move the fit (singular Jacobian)" if weak or std == 0 else
-                                  f"the 95 % interval spans more than a factor {max_spread:g}")
+                                  "the fit changes one way only (the data bound it on one side: a kink of "
+                                  "the cost, e.g. where the stuck load would start to slip)" if kink else
+                                  f"the 95 % interval spans more than a factor {max_spread:g}" +
+                                  (" (near-singular Jacobian: the data hardly move it)" if near.size and
+                                   float(np.max(np.abs(near[j]))) > 0.1 else ""))
             estimates[name] = Estimate(name, value, value * math.exp(-half), value * math.exp(half), ok, note)
     else:
         evals = np.zeros(0)
