@@ -56,6 +56,24 @@ def _describe(lo: float, lo_inc: bool, hi: float, hi_inc: bool) -> str:
     return f"{left}{lo:g}, {hi:g}{right}"
 
 
+def derived_constants(par: Any) -> dict[str, Any]:
+    """The derived constants a1..a10 (A.20-A.37) of ``par`` (a ``PMAParams`` or anything with its
+    field names; fields may be arrays): the one definition, for ``PMAParams`` and packed tables."""
+    eta, R, T, ps, f, h = par.eta, par.R, par.T, par.ps, par.f, par.h
+    k = 2 * eta / (R * T * (eta - 1))
+    return dict(
+        a1=par.c * ps,
+        a2=k * ps ** (-2 / eta),
+        a3=k * ps ** (-(eta + 2) / eta),
+        a4=2 / eta,
+        a5=(eta + 2) / eta,
+        a7=par.chi * R * T,
+        a8=math.pi / 4 * f**2,
+        a9=math.pi / 4 * f**2 / h**2,
+        a10=3 / 4 * math.pi * f**2 / h**2,
+    )
+
+
 @dataclass(frozen=True)
 class PMAParams:
     """Physical parameters of the muscle, valve, load and joint (thesis Table 4.1, docs/model.md 1.1).
@@ -133,19 +151,7 @@ class PMAParams:
     # --- derived constants (A.20-A.37), cached per instance: instances are immutable ---
     def _derived(self) -> dict:
         if not self._cache:
-            eta, R, T, ps, f, h = self.eta, self.R, self.T, self.ps, self.f, self.h
-            k = 2 * eta / (R * T * (eta - 1))
-            self._cache.update(
-                a1=self.c * ps,
-                a2=k * ps ** (-2 / eta),
-                a3=k * ps ** (-(eta + 2) / eta),
-                a4=2 / eta,
-                a5=(eta + 2) / eta,
-                a7=self.chi * R * T,
-                a8=math.pi / 4 * f**2,
-                a9=math.pi / 4 * f**2 / h**2,
-                a10=3 / 4 * math.pi * f**2 / h**2,
-            )
+            self._cache.update(derived_constants(self))
         return self._cache
 
     a1 = property(lambda self: self._derived()["a1"], doc="c*ps (A.20)")

@@ -177,27 +177,91 @@ def random_smooth(
             f"random_smooth.n_changes = {n_changes!r} is not allowed; it must be None or an integer >= 0"
         )
     check_sine_ranges(sine_amplitude, sine_frequency, "random_smooth.")
-    span = high - low
-    amp = float(rng.uniform(*sine_amplitude)) * span
+    u = rng.random((1, smooth_draws(n_changes)))
+    return random_smooth_terms(u, low, high, duration, n_changes, sine_amplitude, sine_frequency).reference(0)
+
+
+#: the most set-point changes ``random_smooth`` draws when ``n_changes`` is None (0, 1, 2 or 3)
+MAX_CHANGES = 3
+
+
+def smooth_draws(n_changes: int | None = None) -> int:
+    """How many uniforms ``random_smooth_terms`` takes per reference."""
+    return 5 + 3 * (MAX_CHANGES if n_changes is None else n_changes)
+
+
+@dataclass(frozen=True)
+class SmoothTerms:
+    """A batch of ``random_smooth`` references as arrays, one row each: the set point ``level``
+    (m,), the smooth steps ``steps`` (m, changes, 4: start, end, t0, duration; unused slots are
+    the zero step (0, 0, 0, 1), ``active`` says which are used) and the sinusoid ``sine``
+    (m, 4: offset, amplitude, omega, phase; all zero where there is none), within [low, high]."""
+
+    level: np.ndarray
+    steps: np.ndarray
+    active: np.ndarray
+    sine: np.ndarray
+    low: float
+    high: float
+
+    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """Each row's ``bounds()``: [low, high] for a sum, the set point for a lone constant."""
+        alone = ~self.active.any(axis=1) & (self.sine[:, 1] == 0)
+        return np.where(alone, self.level, self.low), np.where(alone, self.level, self.high)
+
+    def start(self) -> np.ndarray:
+        """Each row's value at t = 0: the set point plus the sinusoid (no step starts before 0.5 s)."""
+        return self.level + self.sine[:, 1] * np.sin(self.sine[:, 3])
+
+    def reference(self, k: int) -> Reference:
+        """Row ``k`` as a reference object (what ``random_smooth`` returns)."""
+        parts: list[Reference] = [Constant(float(self.level[k]))]
+        parts += [SmoothStep(*(float(v) for v in self.steps[k, j])) for j in np.flatnonzero(self.active[k])]
+        if self.sine[k, 1] > 0:
+            parts.append(Sinusoid(*(float(v) for v in self.sine[k])))
+        return _Clamped(Sum(tuple(parts)), self.low, self.high) if len(parts) > 1 else parts[0]
+
+
+def random_smooth_terms(
+    u: np.ndarray, low: float, high: float, duration: float, n_changes: int | None = None,
+    sine_amplitude: tuple[float, float] = (0.0, 0.15), sine_frequency: tuple[float, float] = (0.25, 1.0),
+) -> SmoothTerms:
+    """``random_smooth``'s references for a batch, from uniforms ``u`` in [0, 1) of shape
+    (m, ``smooth_draws(n_changes)``), one row per reference; the arguments are not checked here
+    (``random_smooth`` and the training samplers check them once).
+
+    The set point is uniform in [low + amp, high - amp] with the sinusoid's amplitude ``amp``
+    uniform in ``sine_amplitude`` times ``high - low``; 0..3 changes (uniform; or ``n_changes``),
+    the next starting uniform in [t + 0.5, t + max(1, duration / changes)] after the end t of the
+    last one (dropped from the first that starts at or after ``duration``), ramps uniform in
+    [0.2, 1] s, new set points uniform as the first; the sinusoid's frequency uniform in
+    ``sine_frequency`` Hz, its phase uniform in [0, 2 pi]."""
+    u = np.asarray(u, dtype=float)
+    m, span = u.shape[0], high - low
+    amp = (sine_amplitude[0] + (sine_amplitude[1] - sine_amplitude[0]) * u[:, 0]) * span
     lo, hi = low + amp, high - amp
-    level = float(rng.uniform(lo, hi))
-    parts: list[Reference] = [Constant(level)]
-    n = int(rng.integers(0, 4)) if n_changes is None else n_changes
-    t = 0.0
-    for _ in range(n):
-        # steps never overlap, so the level is always one of the drawn set points or between two
-        t = float(rng.uniform(t + 0.5, t + max(1.0, duration / max(n, 1))))
-        if t >= duration:
-            break
-        ramp = float(rng.uniform(0.2, 1.0))
-        new = float(rng.uniform(lo, hi))
-        parts.append(SmoothStep(0.0, new - level, t0=t, duration=ramp))
-        level, t = new, t + ramp
-    if amp > 0:
-        # drawn as uniform(2 f_lo, 2 f_hi) * pi: the same numbers as before these ranges were settings
-        omega = float(rng.uniform(2 * sine_frequency[0], 2 * sine_frequency[1])) * math.pi
-        parts.append(Sinusoid(0.0, amp, omega, float(rng.uniform(0, 2 * math.pi))))
-    return _Clamped(Sum(tuple(parts)), low, high) if len(parts) > 1 else parts[0]
+    level = lo + (hi - lo) * u[:, 1]
+    n = np.floor((MAX_CHANGES + 1) * u[:, 2]) if n_changes is None else np.full(m, float(n_changes))
+    slots = MAX_CHANGES if n_changes is None else n_changes
+    steps = np.zeros((m, slots, 4))
+    steps[:, :, 3] = 1.0
+    active = np.zeros((m, slots), dtype=bool)
+    gap = np.maximum(1.0, duration / np.maximum(n, 1)) - 0.5
+    t, now, alive = np.zeros(m), level.copy(), np.ones(m, dtype=bool)
+    for j in range(slots):
+        start = t + 0.5 + gap * u[:, 3 + 3 * j]
+        alive &= (j < n) & (start < duration)
+        ramp = 0.2 + 0.8 * u[:, 4 + 3 * j]
+        new = lo + (hi - lo) * u[:, 5 + 3 * j]
+        steps[alive, j] = np.stack([np.zeros(m), new - now, start, ramp], axis=1)[alive]
+        active[:, j] = alive
+        now = np.where(alive, new, now)
+        t = np.where(alive, start + ramp, t)
+    k = 3 + 3 * slots
+    omega = (2 * sine_frequency[0] + 2 * (sine_frequency[1] - sine_frequency[0]) * u[:, k]) * math.pi
+    sine = np.stack([np.zeros(m), amp, omega, 2 * math.pi * u[:, k + 1]], axis=1)
+    sine[amp <= 0] = 0.0
+    return SmoothTerms(level, steps, active, sine, float(low), float(high))
 
 
 @dataclass(frozen=True)

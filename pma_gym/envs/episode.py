@@ -116,37 +116,46 @@ class Episode:
     schedule: ParamSchedule
 
 
-def start_episode(settings: EnvSettings, scenario: Scenario, state: Any | None = None) -> Episode:
-    """The start of an episode (Gymnasium's ``initial``): at rest at the equilibrium pressure of
-    the scenario's initial length, or at ``state`` = (p [Pa], z [m], zdot [m/s]); checked."""
-    overridden = tuple(k for k in settings.user_params if k in scenario.params)
-    if overridden and (scenario.name, overridden) not in settings.warned_overrides:
-        settings.warned_overrides.add((scenario.name, overridden))
+def check_episode(settings: EnvSettings, name: str, duration: float, force_law: str,
+                  params: Any) -> int:
+    """The length in steps of an episode of scenario ``name`` (``duration`` s, made for
+    ``force_law``, setting the parameters named in ``params``) under ``settings``; ValueError if
+    the env cannot run it. Warns once if the scenario overrides parameters the user gave."""
+    overridden = tuple(k for k in settings.user_params if k in params)
+    if overridden and (name, overridden) not in settings.warned_overrides:
+        settings.warned_overrides.add((name, overridden))
         given = {k: getattr(settings.base_params, k) for k in overridden}
+        sets = {k: params[k] for k in overridden}
         gym.logger.warn(
-            f"params {given} are overridden by scenario {scenario.name!r}, which sets "
-            f"{ {k: scenario.params[k] for k in overridden} }; to simulate other values, pass a scenario "
-            "that does not set them"
+            f"params {given} are overridden by scenario {name!r}, which sets {sets}; to simulate other "
+            "values, pass a scenario that does not set them"
         )
-    params = scenario.initial_params(settings.base_params)
     dt = settings.dt
-    n_steps = int(round(scenario.duration / dt))
+    n_steps = int(round(duration / dt))
     if n_steps < 1:
         raise ValueError(
-            f"dt = {dt!r} s is longer than the scenario {scenario.name!r} ({scenario.duration!r} s); "
+            f"dt = {dt!r} s is longer than the scenario {name!r} ({duration!r} s); "
             "it must be at most the duration"
         )
     if n_steps > 2**53:  # step counts stay exact integers (and fit the compiled step's int64)
         raise ValueError(
-            f"dt = {dt!r} s makes the scenario {scenario.name!r} {n_steps:.3g} steps long; it must be at "
-            f"least {scenario.duration / 2**53:.3g} s"
+            f"dt = {dt!r} s makes the scenario {name!r} {n_steps:.3g} steps long; it must be at "
+            f"least {duration / 2**53:.3g} s"
         )
-    plant, law = settings.plant, settings.law
-    if (scenario.force_law == "thesis") != (law.name == "thesis"):
+    if (force_law == "thesis") != (settings.law.name == "thesis"):
         raise ValueError(
-            f"scenario {scenario.name!r} lies in the working range of the {scenario.force_law!r} force law; "
-            f"the env uses force_law {law.name!r}: pick a scenario made for it (the default does)"
+            f"scenario {name!r} lies in the working range of the {force_law!r} force law; "
+            f"the env uses force_law {settings.law.name!r}: pick a scenario made for it (the default does)"
         )
+    return n_steps
+
+
+def start_episode(settings: EnvSettings, scenario: Scenario, state: Any | None = None) -> Episode:
+    """The start of an episode (Gymnasium's ``initial``): at rest at the equilibrium pressure of
+    the scenario's initial length, or at ``state`` = (p [Pa], z [m], zdot [m/s]); checked."""
+    n_steps = check_episode(settings, scenario.name, scenario.duration, scenario.force_law, scenario.params)
+    params = scenario.initial_params(settings.base_params)
+    plant, law = settings.plant, settings.law
     if state is None:
         z = scenario.z_init
         check_initial_length(z, plant, params, f"scenario {scenario.name!r} z_init", law)

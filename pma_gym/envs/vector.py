@@ -42,11 +42,12 @@ from pma_gym.envs import rules
 from pma_gym.envs.backend import select_backend, stepper
 from pma_gym.envs.base import check_seed
 from pma_gym.envs.batch_info import merge_info, scatter_info, take_info
+from pma_gym.envs.drawn import StepArrays, start_state
 from pma_gym.envs.episode import EnvSettings, ParamSchedule, pick_scenario, start_episode
 from pma_gym.envs.vector_reference import BatchedReference
 from pma_gym.model import fast
 from pma_gym.model.load import angle_to_length_derivatives
-from pma_gym.params import PARAM_NAMES
+from pma_gym.params import PARAM_NAMES, PMAParams
 from pma_gym.scenarios import get_scenario
 from pma_gym.validation import check_positive
 
@@ -105,7 +106,9 @@ class PMAVectorEnv(VectorEnv):
             )
         self.settings = cfg = EnvSettings(plant=plant, **env_kwargs)
         n = int(num_envs)
-        self._sources = [cfg.scenario_source(s) for s in self._scenario_list(scenario, n, "scenario")]
+        resolved: dict[int, Any] = {}  # one source per given object: envs of one sampler reset together
+        self._sources = [resolved.setdefault(id(s), cfg.scenario_source(s)) if id(s) not in resolved
+                         else resolved[id(s)] for s in self._scenario_list(scenario, n, "scenario")]
         self.backend = select_backend(backend, cfg.valve, cfg.integrator, cfg.law)
         if threads > 1 and self.backend != "numba":
             raise ValueError(f"threads = {threads!r} needs the numba backend (numba installed, backend "
@@ -143,6 +146,7 @@ class PMAVectorEnv(VectorEnv):
         self._params: list[Any] = [None] * n
         self._schedules: list[ParamSchedule | None] = [None] * n
         self._next_t = np.full(n, np.inf)  # each env's next parameter step time
+        self._steps = StepArrays(n)  # the parameter steps of drawn episodes (ParamSchedule None)
         self._table = np.zeros((fast.N_PAR, n))
         self._table_before = np.zeros((fast.N_PAR, n))  # the parameters of a step at whose end some change
         self._cols = fast.par_columns(self._table)
@@ -181,16 +185,34 @@ class PMAVectorEnv(VectorEnv):
         if not np.array_equal(old, self._table[self._geometry, i]):
             self._table_version += 1  # the joint geometry (L, z0) that maps references changed
 
-    def _reset_env(self, i: int, seed: int | None, options: dict) -> None:
+    def _reset_rows(self, ix: np.ndarray, seeds: Sequence[int | None] | None, options: dict) -> None:
+        """Start new episodes in envs ``ix``: the envs of a sampler that draws arrays (``draw``)
+        in one call per sampler, the others one by one as the single env's reset does."""
+        batches: dict[int, tuple[Any, list[int]]] = {}
+        given: dict[int, Any] = {}  # options' scenarios, resolved once per object
+        for i in ix:
+            i = int(i)
+            seed = None if seeds is None else seeds[i]
+            if seed is not None or self._rngs[i] is None:
+                self._rngs[i], self.np_random_seeds[i] = seeding.np_random(seed)
+            source = self._sources[i]
+            if "scenario" in options:
+                entry = options["scenario"][i]
+                if id(entry) not in given:
+                    given[id(entry)] = get_scenario(entry, self.plant_kind)
+                source = given[id(entry)]
+            if hasattr(source, "draw") and "state" not in options:
+                batches.setdefault(id(source), (source, []))[1].append(i)
+            else:
+                self._reset_env(i, source, options["state"][i] if "state" in options else None)
+        for source, rows in batches.values():
+            self._start_draws(np.array(rows), source.draw([self._rngs[i] for i in rows]))
+
+    def _reset_env(self, i: int, source: Any, state: Any) -> None:
         """Start a new episode in env i, as the single env's reset does (``start_episode``)."""
-        if seed is not None or self._rngs[i] is None:
-            self._rngs[i], self.np_random_seeds[i] = seeding.np_random(seed)
-        source = self._sources[i]
-        if "scenario" in options:
-            source = get_scenario(options["scenario"][i], self.plant_kind)
-        ep = start_episode(self.settings, pick_scenario(source, self._rngs[i]),
-                           options["state"][i] if "state" in options else None)
+        ep = start_episode(self.settings, pick_scenario(source, self._rngs[i]), state)
         self._scenarios[i], self._schedules[i] = ep.scenario, ep.schedule
+        self._steps.clear(i)
         self._set_params(i, ep.params)
         self._next_t[i] = ep.schedule.next_time
         self._is_karnopp[i] = ep.friction == "karnopp"
@@ -203,16 +225,45 @@ class PMAVectorEnv(VectorEnv):
         self._k[i] = 0
         self._n_steps[i] = ep.n_steps
 
+    def _start_draws(self, ix: np.ndarray, d: Any) -> None:
+        """Start the episodes a sampler drew as arrays (``d``, one row per env of ``ix``)."""
+        old_geometry = self._table[self._geometry][:, ix]
+        n_steps, p = start_state(self.settings, self._table, ix, d)
+        self._params_info = None
+        if not np.array_equal(old_geometry, self._table[self._geometry][:, ix]):
+            self._table_version += 1
+        self._steps.set(ix, d)
+        self._next_t[ix] = self._steps.next_time(ix)
+        friction = self.settings.friction or "karnopp"
+        for k, i in enumerate(ix):
+            self._scenarios[i], self._schedules[i], self._params[i] = (d, k), None, None
+        self._is_karnopp[ix] = friction == "karnopp"
+        self._friction_names[ix] = friction
+        self._scenario_names[ix] = d.name
+        self._names_info = None
+        self._ref.set_terms(ix, d.reference)
+        self._p[ix], self._z[ix], self._zdot[ix] = p, d.z_init, 0.0
+        self._u[ix] = 0.0
+        self._k[ix] = 0
+        self._n_steps[ix] = n_steps
+
     def _apply_schedules(self, t: np.ndarray) -> np.ndarray:
         """Apply the parameter steps due by t; returns the table that acted during the step."""
         due = np.flatnonzero(self._next_t <= t + 1e-9)
         if due.size == 0:
             return self._table
         self._table_before[:] = self._table
-        for i in due:
+        drawn = np.array([self._schedules[i] is None for i in due], dtype=bool)
+        for i in due[~drawn]:
             schedule = self._schedules[i]
             self._set_params(int(i), schedule.apply(self._params[i], t[i]))
             self._next_t[i] = schedule.next_time
+        if drawn.any():
+            rows = due[drawn]
+            self._steps.apply(self._table, rows, t[rows])
+            self._next_t[rows] = self._steps.next_time(rows)
+            self._params_info = None
+            self._table_version += 1  # a drawn step may change any parameter
         return self._table_before
 
     def _params_dict(self, ix: Any = slice(None)) -> dict[str, np.ndarray]:
@@ -352,8 +403,7 @@ class PMAVectorEnv(VectorEnv):
             if not self._started:
                 raise ValueError("options['reset_mask'] needs a full reset first")
         ix = np.flatnonzero(mask)
-        for i in ix:
-            self._reset_env(int(i), seeds[i], options)
+        self._reset_rows(ix, seeds, options)
         self._rig.reset(n, None if len(ix) == n else mask)
         self._started = True
         self._autoreset[ix] = False
@@ -391,8 +441,7 @@ class PMAVectorEnv(VectorEnv):
         resetting = self._autoreset.copy() if self.autoreset_mode == AutoresetMode.NEXT_STEP else \
             np.zeros(n, dtype=bool)
         if resetting.any():
-            for i in np.flatnonzero(resetting):
-                self._reset_env(int(i), None, {})
+            self._reset_rows(np.flatnonzero(resetting), None, {})
             u = np.where(resetting, 0.0, u)
             self._rig.reset(n, resetting)
         u_plant = self._rig.valve_voltage(u)
@@ -420,8 +469,7 @@ class PMAVectorEnv(VectorEnv):
             for i in dix:
                 final_obs[i] = obs[i].copy()
             final_info = scatter_info(take_info(info, dix), dix, n)
-            for i in dix:
-                self._reset_env(int(i), None, {})
+            self._reset_rows(dix, None, {})
             self._rig.reset(n, done)
             robs, rinfo = self._observe_reset(dix)
             obs[dix] = robs
@@ -433,18 +481,31 @@ class PMAVectorEnv(VectorEnv):
         return obs, reward, terminated, truncated, info
 
     # ------------------------------------------------------------------ access
+    def _scenario(self, i: int) -> Any:
+        """Env i's scenario; a drawn episode becomes a ``Scenario`` object when first asked for."""
+        if isinstance(self._scenarios[i], tuple):
+            draws, k = self._scenarios[i]
+            self._scenarios[i] = draws.scenario(k)
+        return self._scenarios[i]
+
+    def _param_set(self, i: int) -> PMAParams:
+        """Env i's parameters now; a drawn episode's from its column of the table (validated)."""
+        if self._params[i] is not None:
+            return self._params[i]
+        return PMAParams(**{name: float(self._table[j, i]) for j, name in enumerate(PARAM_NAMES)})
+
     @property
     def scenarios(self) -> list[Any]:
         """The scenario each env currently runs."""
-        return list(self._scenarios)
+        return [self._scenario(i) for i in range(self.num_envs)]
 
     def get_attr(self, name: str) -> tuple:
         """Per-env values of an attribute of the single-env interface (``scenario``, ``params``,
         or a setting shared by all envs: ``dt``, ``u_max``, ``valve``, ...)."""
         if name == "scenario":
-            return tuple(self._scenarios)
+            return tuple(self.scenarios)
         if name == "params":
-            return tuple(self._params)
+            return tuple(self._param_set(i) for i in range(self.num_envs))
         if name in ("dt", "substeps", "u_max", "plant_kind", "backend"):
             value = getattr(self, name)
         elif name in ("valve", "integrator", "friction", "weights", "termination_penalty", "base_params"):

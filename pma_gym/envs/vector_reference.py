@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from pma_gym.references import Constant, Reference, Sinusoid, SmoothStep, Sum, _Clamped
+from pma_gym.references import Constant, Reference, Sinusoid, SmoothStep, SmoothTerms, Sum, _Clamped
 
 #: kind -> (fields, the parameters of a term that is exactly zero)
 _KINDS: dict[type, tuple[tuple[str, ...], tuple[float, ...]]] = {
@@ -88,6 +88,28 @@ class BatchedReference:
             if type(term) is Constant:
                 level = level + float(term.value)  # Constant(v)(t) = v + 0*t = v, summed in order
         self.const[:, i] = (level, 0.0, 0.0, 0.0)
+
+    def set_terms(self, ix: np.ndarray, terms: SmoothTerms) -> None:
+        """Make envs ``ix`` follow the rows of a batch of ``random_smooth`` references (arrays; the
+        terms in the order of ``flatten`` of ``terms.reference(k)``, so both evaluate alike)."""
+        self.version += 1
+        for i in ix:
+            self.refs[i] = None
+            self.other.discard(int(i))
+        zero_sine = np.zeros((len(ix), 0, 4))
+        sine = terms.sine[:, None, :] if terms.sine[:, 1].any() else zero_sine
+        for kind, rows in ((Constant, terms.level[:, None, None]), (SmoothStep, terms.steps),
+                           (Sinusoid, sine)):
+            fields, neutral = _KINDS[kind]
+            arr = self.params[kind]
+            if rows.shape[1] > arr.shape[2]:
+                pad = np.empty((len(fields), self.n, rows.shape[1] - arr.shape[2]))
+                pad[:] = np.asarray(neutral)[:, None, None]
+                arr = self.params[kind] = np.concatenate([arr, pad], axis=2)
+            arr[:, ix, :] = np.asarray(neutral)[:, None, None]
+            arr[:, ix, :rows.shape[1]] = np.moveaxis(rows, 2, 0)
+        self.const[:, ix] = 0.0
+        self.const[0, ix] = terms.level
 
     def _build(self) -> None:
         self._batched = []

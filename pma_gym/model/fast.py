@@ -74,6 +74,28 @@ def par_columns(table: np.ndarray) -> Any:
     return ParTuple(*table)
 
 
+_ROW = {name: j for j, name in enumerate(PAR_FIELDS)}
+
+
+def param_table(base: PMAParams, m: int, changes: dict[str, Any]) -> np.ndarray:
+    """A packed ``(N_PAR, m)`` table of ``base`` with ``changes`` (name -> m values), not validated."""
+    table = np.repeat(pack_params(base)[:, None], m, axis=1)
+    update_columns(table, np.arange(m), changes)
+    return table
+
+
+def update_columns(table: np.ndarray, ix: np.ndarray, changes: dict[str, Any]) -> None:
+    """Set the parameters ``changes`` (name -> one value per column) in the columns ``ix`` of a
+    packed table and recompute the derived rows there (no validation: the caller's values are
+    known to be valid, e.g. drawn from a sampler's validated ranges)."""
+    for name, values in changes.items():
+        table[_ROW[name], ix] = values
+    sub = par_columns(table[:, ix])
+    derived = {**_params.derived_constants(sub), "z_upper": PMAParams.z_upper.fget(sub)}
+    for name, values in derived.items():
+        table[_ROW[name], ix] = values
+
+
 def _model_functions() -> dict[str, Callable]:
     mods = (_valve, _muscle, _load, _friction, _plant)
     return {

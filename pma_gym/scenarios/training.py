@@ -10,17 +10,22 @@ held-out set the evaluation callback keeps the best model on.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
 
+from pma_gym.model import fast
 from pma_gym.model.load import joint_length
 from pma_gym.model.plant import Plant
 from pma_gym.params import ATM, PMAParams
 from pma_gym.plants import PLANTS, plant_kind
-from pma_gym.references import check_sine_ranges, random_smooth
+from pma_gym.references import SmoothTerms, check_sine_ranges, random_smooth_terms, smooth_draws
 from pma_gym.scenarios.core import ParamStep, Scenario, ScenarioSampler, _is_number, check_initial_length
+
+#: Table 4.1, the parameters a drawn reference is mapped to lengths with (made once: it is checked)
+_TABLE = PMAParams()
 
 #: output range used by random references: metres (length) or radians (joint)
 REFERENCE_RANGE = {"length": (0.056, 0.072), "joint": (0.8, 1.3)}
@@ -89,39 +94,100 @@ class RandomScenario(ScenarioSampler):
                 z = y if self.plant == "length" else float(joint_length(y, PMAParams()))
                 check_initial_length(z, self.plant, PMAParams(), f"{what} the length at {y!r}")
 
-    def sample(self, rng: np.random.Generator) -> Scenario:
-        mass = self.mass or ((0.5, 1.5) if self.plant == "length" else (0.5, 1.0))
+    @property
+    def mass_range(self) -> tuple[float, float]:
+        """The range of ``ms``, kg: ``mass`` or the plant's default."""
+        return self.mass or ((0.5, 1.5) if self.plant == "length" else (0.5, 1.0))
+
+    def draw(self, rngs: Sequence[np.random.Generator]) -> EpisodeDraws:
+        """New episodes as arrays, one row per generator (each row from its own generator, so an
+        env's episodes depend on its seed alone). The ranges were checked when the sampler was
+        made; nothing is checked per draw.
+
+        Each row: the reference of ``random_smooth`` in ``reference_range``; ``ms`` uniform in the
+        mass range, ``zdot_thr`` log-uniform, ``F_thr`` uniform; 0..``max_steps`` parameter steps
+        (uniform) at sorted times uniform in [0.5, duration], each of ``ms``, ``ps`` or ``T``
+        (one third each) to a value uniform in that parameter's range."""
+        n_ref, n_steps = smooth_draws(), self.max_steps
+        u = np.stack([rng.random(n_ref + 4 + 3 * n_steps) for rng in rngs])
         lo, hi = self.reference_range or REFERENCE_RANGE[self.plant]
-        ref = random_smooth(rng, lo, hi, self.duration, sine_amplitude=self.sine_amplitude,
-                            sine_frequency=self.sine_frequency)
+        ref = random_smooth_terms(u[:, :n_ref], lo, hi, self.duration, None, self.sine_amplitude,
+                                  self.sine_frequency)
+        u = u[:, n_ref:]
+        ranges = {"ms": self.mass_range, "ps": self.ps, "T": self.T}
         log_thr = np.log(self.zdot_thr)
         params = {
-            "ms": float(rng.uniform(*mass)),
-            "zdot_thr": float(np.exp(rng.uniform(*log_thr))),
-            "F_thr": float(rng.uniform(*self.F_thr)),
+            "ms": _uniform(self.mass_range, u[:, 0]),
+            "zdot_thr": np.exp(_uniform(log_thr, u[:, 1])),
+            "F_thr": _uniform(self.F_thr, u[:, 2]),
         }
-        n = int(rng.integers(0, self.max_steps + 1))
-        times = np.sort(rng.uniform(0.5, self.duration, size=n))
-        schedule = []
-        for t in times:
-            which = str(rng.choice(["ms", "ps", "T"]))
-            value = float(rng.uniform(*{"ms": mass, "ps": self.ps, "T": self.T}[which]))
-            schedule.append(ParamStep(float(t), {which: value}))
-        y0 = float(ref(0.0)[0])
-        z0 = y0 if self.plant == "length" else float(joint_length(y0, PMAParams()))
-        return Scenario(
-            name=self.name, plant=self.plant, reference=ref, duration=self.duration,
-            params=params, schedule=tuple(schedule), z_init=z0,
-        )
+        count = np.floor((n_steps + 1) * u[:, 3])
+        t = _uniform((0.5, self.duration), u[:, 4:4 + n_steps])
+        t = np.sort(np.where(np.arange(n_steps) < count[:, None], t, np.inf), axis=1)
+        which = np.floor(len(ranges) * u[:, 4 + n_steps:4 + 2 * n_steps]).astype(np.int64)
+        low = np.array([r[0] for r in ranges.values()])[which]
+        high = np.array([r[1] for r in ranges.values()])[which]
+        value = low + (high - low) * u[:, 4 + 2 * n_steps:]
+        y0 = ref.start()
+        z0 = y0 if self.plant == "length" else joint_length(y0, _TABLE)
+        return EpisodeDraws(self.name, self.plant, float(self.duration), params, ref, z0, t,
+                            tuple(ranges), which, value)
+
+    def sample(self, rng: np.random.Generator) -> Scenario:
+        """One episode as a (validated) ``Scenario``: the first row of ``draw([rng])``."""
+        return self.draw([rng]).scenario(0)
+
+
+def _uniform(bounds: Any, u: np.ndarray) -> np.ndarray:
+    """Uniforms ``u`` in [0, 1) mapped onto [low, high), as ``Generator.uniform`` maps them."""
+    return bounds[0] + (bounds[1] - bounds[0]) * u
+
+
+@dataclass(frozen=True)
+class EpisodeDraws:
+    """New episodes of a sampler as arrays, one row each: what their ``Scenario`` objects hold.
+
+    ``params``: name -> (m,) values at t = 0; ``reference``: the rows' references;
+    ``z_init`` (m,); the parameter steps: times ``step_t`` (m, s; increasing, inf where a row
+    has fewer), the parameter ``step_param[step_which]`` and its new value ``step_value``."""
+
+    name: str
+    plant: str
+    duration: float
+    params: dict[str, np.ndarray]
+    reference: SmoothTerms
+    z_init: np.ndarray
+    step_t: np.ndarray
+    step_param: tuple[str, ...]
+    step_which: np.ndarray
+    step_value: np.ndarray
+
+    def __len__(self) -> int:
+        return len(self.z_init)
+
+    def scenario(self, k: int) -> Scenario:
+        """Row ``k`` as a ``Scenario`` (validated as every ``Scenario`` is)."""
+        steps = tuple(ParamStep(float(t), {self.step_param[j]: float(v)})
+                      for t, j, v in zip(self.step_t[k], self.step_which[k], self.step_value[k], strict=True)
+                      if np.isfinite(t))
+        return Scenario(name=self.name, plant=self.plant, reference=self.reference.reference(k),
+                        duration=self.duration, params={n: float(v[k]) for n, v in self.params.items()},
+                        schedule=steps, z_init=float(self.z_init[k]))
 
 
 def holding_pressure(plant: str, y: Any, ms: float) -> float:
     """Largest equilibrium pressure (thesis 4.48) over outputs ``y`` with mass ``ms``, Pa."""
-    par = PMAParams(ms=ms)
-    y = np.asarray(y, dtype=float)
+    return float(holding_pressures(plant, np.asarray(y, dtype=float).reshape(1, -1), np.array([ms]))[0])
+
+
+def holding_pressures(plant: str, y: np.ndarray, ms: np.ndarray) -> np.ndarray:
+    """``holding_pressure`` of each row: outputs ``y`` (m, k), masses ``ms`` (m,); the other
+    parameters Table 4.1's."""
+    table = fast.param_table(_TABLE, len(ms), {"ms": ms})
+    par = fast.par_columns(table[:, :, None])
     z = y if plant == "length" else joint_length(y, par)
     pl = Plant(load=plant_kind(plant).load)
-    return float(np.max(pl.equilibrium_pressure(z, par)))
+    return np.max(pl.equilibrium_pressure(z, par), axis=1)
 
 
 @dataclass(frozen=True)
@@ -136,17 +202,17 @@ class HoldableRandomScenario(RandomScenario):
     margin: float = 1.15
     ps_initial: float = 3 * ATM
 
-    def sample(self, rng: np.random.Generator) -> Scenario:
-        sc = super().sample(rng)
-        lo, hi = sc.reference.bounds()
-        masses = [sc.params["ms"]] + [s.changes["ms"] for s in sc.schedule if "ms" in s.changes]
-        need = self.margin * holding_pressure(self.plant, np.linspace(lo, hi, 9), max(masses))
-        schedule = tuple(
-            ParamStep(s.t, {"ps": max(s.changes["ps"], need)}) if "ps" in s.changes else s
-            for s in sc.schedule
-        )
-        params = {**sc.params, "ps": max(self.ps_initial, need)}
-        return replace(sc, params=params, schedule=schedule)
+    def draw(self, rngs: Sequence[np.random.Generator]) -> EpisodeDraws:
+        d = super().draw(rngs)
+        lo, hi = d.reference.bounds()
+        is_ms = d.step_which == d.step_param.index("ms")
+        steps_ms = np.where(is_ms & np.isfinite(d.step_t), d.step_value, -np.inf)
+        heaviest = np.maximum(d.params["ms"], steps_ms.max(axis=1, initial=-np.inf))
+        need = self.margin * holding_pressures(self.plant, np.linspace(lo, hi, 9, axis=1), heaviest)
+        is_ps = d.step_which == d.step_param.index("ps")
+        value = np.where(is_ps, np.maximum(d.step_value, need[:, None]), d.step_value)
+        params = {**d.params, "ps": np.maximum(self.ps_initial, need)}
+        return replace(d, params=params, step_value=value)
 
 
 class FixedScenarioSet(ScenarioSampler):

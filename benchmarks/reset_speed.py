@@ -1,0 +1,128 @@
+"""Reset speed of the SB3 batched env: how much the episodes' resets cost, measured in one run.
+
+    python benchmarks/reset_speed.py            # env rows and PPO rows, about 1-2 minutes
+    python benchmarks/reset_speed.py --no-ppo   # env rows only, about 20 s
+
+Rows (``make_sb3_vec_env``, ``--envs`` plants, a ``--control-period`` agent step):
+1. random voltages on the ``random`` training scenario: episodes end after a few agent steps
+   (the plant leaves its working range), so this is mostly resets;
+2. zero voltage on a fixed scenario (``--fixed``): no episode ends inside the timed window,
+   so no resets: the step alone;
+3. random voltages on ``--thesis`` (a fixed scenario whose episodes end): fixed-scenario resets;
+4. the ratio of row 1 to row 2;
+5. (unless ``--no-ppo``) SB3 PPO timesteps/s on ``random`` and on the fixed scenario, and their ratio.
+
+Each env figure is the best of ``--repeats`` timed runs of ``--seconds`` (other processes share
+the CPU; the load average is printed). Rates are wall-clock, single process.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import sys
+import time
+
+import numpy as np
+
+import pma_gym  # noqa: F401  (registers the ids)
+from pma_gym.envs.sb3 import make_sb3_vec_env
+
+
+def _progress(msg: str) -> None:
+    print(f"... {msg}", file=sys.stderr, flush=True)
+
+
+def env_rate(env_id: str, n: int, scenario: str, period: float, voltage: str, seconds: float,
+             repeats: int) -> tuple[float, float]:
+    """Best agent-steps/s over ``repeats`` runs of ``seconds``, and episodes ended per 1000 agent-steps.
+
+    ``voltage``: ``"random"`` (actions uniform in [-1, 1], i.e. +-u_max) or ``"zero"``."""
+    venv = make_sb3_vec_env(env_id, n, seed=0, scenario=scenario, control_period=period)
+    rng = np.random.default_rng(0)
+    block = rng.uniform(-1.0, 1.0, (64, n, 1)).astype(np.float32)
+    if voltage == "zero":
+        block[:] = 0.0
+    best, ended = 0.0, 0
+    for _ in range(repeats):
+        venv.reset()
+        for k in range(8):  # warm-up: compilation and caches
+            venv.step(block[k])
+        venv.reset()
+        steps, ended, t0 = 0, 0, time.perf_counter()
+        while True:
+            for k in range(len(block)):
+                _, _, dones, _ = venv.step(block[k])
+                ended += int(dones.sum())
+            steps += len(block)
+            el = time.perf_counter() - t0
+            if el >= seconds:
+                break
+        best = max(best, steps * n / el)
+    venv.close()
+    return best, 1000 * ended / (steps * n)
+
+
+def ppo_rate(env_id: str, n: int, scenario: str, period: float, timesteps: int) -> float:
+    """SB3 PPO timesteps/s (n_steps 64, batch 2048, 5 epochs) after one warm-up rollout."""
+    from stable_baselines3 import PPO
+
+    venv = make_sb3_vec_env(env_id, n, seed=0, scenario=scenario, control_period=period)
+    model = PPO("MlpPolicy", venv, n_steps=64, batch_size=2048, n_epochs=5, seed=0, device="cpu")
+    model.learn(64 * n)  # warm-up: compilation, first resets
+    t0 = time.perf_counter()
+    model.learn(timesteps, reset_num_timesteps=False)
+    rate = timesteps / (time.perf_counter() - t0)
+    venv.close()
+    return rate
+
+
+def main(argv: list[str] | None = None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--env-id", default="pma_gym/PMAJoint-v0")
+    ap.add_argument("--envs", type=int, default=256, help="plants in the batch (default 256)")
+    ap.add_argument("--control-period", type=float, default=0.01, help="agent step, s (default 0.01)")
+    ap.add_argument("--fixed", default="thesis-6", help="fixed scenario of the no-reset row")
+    ap.add_argument("--thesis", default="thesis-8", help="fixed scenario of the random-voltage row")
+    ap.add_argument("--seconds", type=float, default=2.0, help="timed seconds per run (default 2)")
+    ap.add_argument("--repeats", type=int, default=3, help="timed runs per row, best kept (default 3)")
+    ap.add_argument("--ppo-steps", type=int, default=3 * 64 * 256,
+                    help="timed PPO timesteps per row (default three rollouts of 256 envs)")
+    ap.add_argument("--no-ppo", action="store_true", help="skip the PPO rows")
+    args = ap.parse_args(argv)
+    n, period = args.envs, args.control_period
+    given = " ".join(argv if argv is not None else sys.argv[1:])
+    print(f"# python benchmarks/reset_speed.py {given}".rstrip())
+    print(f"# {platform.machine()}, {os.cpu_count()} CPUs, load average {os.getloadavg()[0]:.2f}")
+    print(f"# {args.env_id}, {n} plants, {period * 1000:g} ms agent step, best of {args.repeats} x "
+          f"{args.seconds:g} s")
+    print()
+    print("| measurement | agent-steps/s | episodes ended per 1000 agent-steps |")
+    print("|---|---|---|")
+    rows = [("random voltages, scenario 'random'", "random", "random"),
+            (f"zero voltage, scenario {args.fixed!r} (no resets)", args.fixed, "zero"),
+            (f"random voltages, scenario {args.thesis!r}", args.thesis, "random")]
+    rates = []
+    for label, scenario, voltage in rows:
+        _progress(label)
+        rate, per_k = env_rate(args.env_id, n, scenario, period, voltage, args.seconds, args.repeats)
+        rates.append(rate)
+        print(f"| {label} | {rate:,.0f} | {per_k:.1f} |", flush=True)
+    print(f"| ratio random / no resets | {rates[0] / rates[1]:.1%} | |")
+    if not args.no_ppo:
+        print()
+        print("| PPO (n_steps 64, batch 2048, 5 epochs) | timesteps/s |")
+        print("|---|---|")
+        ppo = []
+        for scenario in ("random", args.fixed):
+            _progress(f"PPO on {scenario!r}, {args.ppo_steps} timesteps")
+            ppo.append(ppo_rate(args.env_id, n, scenario, period, args.ppo_steps))
+            print(f"| scenario {scenario!r} | {ppo[-1]:,.0f} |", flush=True)
+        print(f"| ratio random / fixed | {ppo[0] / ppo[1]:.2f}x |")
+    print()
+    print(f"# load average at the end {os.getloadavg()[0]:.2f}")
+
+
+if __name__ == "__main__":
+    main()
