@@ -6,8 +6,8 @@
 Rows (``make_sb3_vec_env``, ``--envs`` plants, a ``--control-period`` agent step):
 1. random voltages on the ``random`` training scenario: episodes end after a few agent steps
    (the plant leaves its working range), so this is mostly resets;
-2. zero voltage on a fixed scenario (``--fixed``): no episode ends inside the timed window,
-   so no resets: the step alone;
+2. zero voltage on a fixed scenario (``--fixed``): episodes run their full duration (9 s, 900
+   agent steps), so almost no resets: the step alone (the issue's "no resets" figure);
 3. random voltages on ``--thesis`` (a fixed scenario whose episodes end): fixed-scenario resets;
 4. the ratio of row 1 to row 2;
 5. (unless ``--no-ppo``) SB3 PPO timesteps/s on ``random`` and on the fixed scenario, and their ratio.
@@ -25,6 +25,7 @@ import sys
 import time
 
 import numpy as np
+from throughput import ppo_rate  # benchmarks/throughput.py: the same PPO timing
 
 import pma_gym  # noqa: F401  (registers the ids)
 from pma_gym.envs.sb3 import make_sb3_vec_env
@@ -64,20 +65,6 @@ def env_rate(env_id: str, n: int, scenario: str, period: float, voltage: str, se
     return best, 1000 * ended / (steps * n)
 
 
-def ppo_rate(env_id: str, n: int, scenario: str, period: float, timesteps: int) -> float:
-    """SB3 PPO timesteps/s (n_steps 64, batch 2048, 5 epochs) after one warm-up rollout."""
-    from stable_baselines3 import PPO
-
-    venv = make_sb3_vec_env(env_id, n, seed=0, scenario=scenario, control_period=period)
-    model = PPO("MlpPolicy", venv, n_steps=64, batch_size=2048, n_epochs=5, seed=0, device="cpu")
-    model.learn(64 * n)  # warm-up: compilation, first resets
-    t0 = time.perf_counter()
-    model.learn(timesteps, reset_num_timesteps=False)
-    rate = timesteps / (time.perf_counter() - t0)
-    venv.close()
-    return rate
-
-
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--env-id", default="pma_gym/PMAJoint-v0")
@@ -101,7 +88,7 @@ def main(argv: list[str] | None = None) -> None:
     print("| measurement | agent-steps/s | episodes ended per 1000 agent-steps |")
     print("|---|---|---|")
     rows = [("random voltages, scenario 'random'", "random", "random"),
-            (f"zero voltage, scenario {args.fixed!r} (no resets)", args.fixed, "zero"),
+            (f"zero voltage, scenario {args.fixed!r} (full episodes)", args.fixed, "zero"),
             (f"random voltages, scenario {args.thesis!r}", args.thesis, "random")]
     rates = []
     for label, scenario, voltage in rows:
@@ -109,7 +96,7 @@ def main(argv: list[str] | None = None) -> None:
         rate, per_k = env_rate(args.env_id, n, scenario, period, voltage, args.seconds, args.repeats)
         rates.append(rate)
         print(f"| {label} | {rate:,.0f} | {per_k:.1f} |", flush=True)
-    print(f"| ratio random / no resets | {rates[0] / rates[1]:.1%} | |")
+    print(f"| ratio random / full episodes (target >= 25 %) | {rates[0] / rates[1]:.1%} | |")
     if not args.no_ppo:
         print()
         print("| PPO (n_steps 64, batch 2048, 5 epochs) | timesteps/s |")
@@ -117,9 +104,11 @@ def main(argv: list[str] | None = None) -> None:
         ppo = []
         for scenario in ("random", args.fixed):
             _progress(f"PPO on {scenario!r}, {args.ppo_steps} timesteps")
-            ppo.append(ppo_rate(args.env_id, n, scenario, period, args.ppo_steps))
+            ppo.append(ppo_rate(lambda s=scenario: make_sb3_vec_env(args.env_id, n, seed=0, scenario=s,
+                                                                    control_period=period),
+                                args.ppo_steps, 64, batch_size=2048, n_epochs=5))
             print(f"| scenario {scenario!r} | {ppo[-1]:,.0f} |", flush=True)
-        print(f"| ratio random / fixed | {ppo[0] / ppo[1]:.2f}x |")
+        print(f"| ratio random / fixed (target >= 0.8x) | {ppo[0] / ppo[1]:.2f}x |")
     print()
     print(f"# load average at the end {os.getloadavg()[0]:.2f}")
 

@@ -92,13 +92,16 @@ def controller_loop(envs: PMAVectorEnv, plant: str) -> Callable[[int], int]:
     return run
 
 
-def ppo_rate(make_venv: Callable[[], object], timesteps: int, n_steps: int) -> float:
+def ppo_rate(make_venv: Callable[[], object], timesteps: int, n_steps: int, batch_size: int = 256,
+             n_epochs: int = 1) -> float:
+    """SB3 PPO timesteps/s on ``make_venv()`` after one warm-up rollout and update."""
     import torch
     from stable_baselines3 import PPO
 
     torch.set_num_threads(1)
     venv = make_venv()
-    model = PPO("MlpPolicy", venv, n_steps=n_steps, batch_size=256, n_epochs=1, seed=0, device="cpu")
+    model = PPO("MlpPolicy", venv, n_steps=n_steps, batch_size=batch_size, n_epochs=n_epochs, seed=0,
+                device="cpu")
     model.learn(n_steps * venv.num_envs)  # warm-up: first rollout and update
     t0 = time.perf_counter()
     model.learn(timesteps, reset_num_timesteps=False)

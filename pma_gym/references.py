@@ -253,7 +253,9 @@ def random_smooth_terms(
         alive &= (j < n) & (start < duration)
         ramp = 0.2 + 0.8 * u[:, 4 + 3 * j]
         new = lo + (hi - lo) * u[:, 5 + 3 * j]
-        steps[alive, j] = np.stack([np.zeros(m), new - now, start, ramp], axis=1)[alive]
+        steps[:, j, 1] = np.where(alive, new - now, 0.0)
+        steps[:, j, 2] = np.where(alive, start, 0.0)
+        steps[:, j, 3] = np.where(alive, ramp, 1.0)
         active[:, j] = alive
         now = np.where(alive, new, now)
         t = np.where(alive, start + ramp, t)

@@ -90,3 +90,14 @@ def test_flatten_unrolls_sums_and_leaves_unknown_parts_to_the_one_by_one_path():
         Constant(1.0), step, Sinusoid(0.0, 0.1, 1.0)]
     assert flatten(Sum((Constant(1.0), Ramp(0.0, 1.0)))) is None
     assert flatten(Sinusoid(np.array([1.0, 2.0]), 0.1, 1.0)) is None  # array parameters
+
+
+def test_some_rows_alone_are_those_rows_of_the_full_call_exactly():
+    refs = mixed_references(3)
+    batched = BatchedReference(len(refs))
+    for i, ref in enumerate(refs):
+        batched.set(i, ref)
+    t = np.random.default_rng(7).uniform(0.0, 9.0, len(refs))
+    full = batched(t)
+    for rows in (np.array([0, 5, 13, 16]), np.array([len(refs) - 1]), np.arange(len(refs))[::-2]):
+        assert np.array_equal(batched(t, rows), full[:, rows])

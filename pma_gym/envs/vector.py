@@ -29,6 +29,7 @@ single env reset with seed ``s + i``. ``options`` as the single env's, where ``s
 
 from __future__ import annotations
 
+import copy
 from collections.abc import Sequence
 from typing import Any
 
@@ -48,7 +49,7 @@ from pma_gym.envs.vector_reference import BatchedReference
 from pma_gym.model import fast
 from pma_gym.model.load import angle_to_length_derivatives
 from pma_gym.params import PARAM_NAMES, PMAParams
-from pma_gym.scenarios import get_scenario
+from pma_gym.scenarios import FixedScenarioSet, Scenario, get_scenario
 from pma_gym.validation import check_positive
 
 
@@ -146,6 +147,10 @@ class PMAVectorEnv(VectorEnv):
         self._params: list[Any] = [None] * n
         self._schedules: list[ParamSchedule | None] = [None] * n
         self._next_t = np.full(n, np.inf)  # each env's next parameter step time
+        #: the start (``Episode``) of each fixed scenario given at construction, made at its first reset
+        fixed = [s for src in self._sources
+                 for s in (src.scenarios if isinstance(src, FixedScenarioSet) else [src])]
+        self._starts: dict[int, Any] = {id(s): None for s in fixed if isinstance(s, Scenario)}
         self._steps = StepArrays(n)  # the parameter steps of drawn episodes (ParamSchedule None)
         self._table = np.zeros((fast.N_PAR, n))
         self._table_before = np.zeros((fast.N_PAR, n))  # the parameters of a step at whose end some change
@@ -209,12 +214,19 @@ class PMAVectorEnv(VectorEnv):
             self._start_draws(np.array(rows), source.draw([self._rngs[i] for i in rows]))
 
     def _reset_env(self, i: int, source: Any, state: Any) -> None:
-        """Start a new episode in env i, as the single env's reset does (``start_episode``)."""
-        ep = start_episode(self.settings, pick_scenario(source, self._rngs[i]), state)
-        self._scenarios[i], self._schedules[i] = ep.scenario, ep.schedule
+        """Start a new episode in env i, as the single env's reset does (``start_episode``); the
+        start of a fixed scenario given at construction is made once and reused."""
+        scenario = pick_scenario(source, self._rngs[i])
+        ep = self._starts.get(id(scenario)) if state is None else None
+        if ep is None or ep.scenario is not scenario:
+            ep = start_episode(self.settings, scenario, state)
+            if state is None and id(scenario) in self._starts:
+                self._starts[id(scenario)] = ep
+        schedule = copy.copy(ep.schedule)  # its position in the steps is per episode
+        self._scenarios[i], self._schedules[i] = ep.scenario, schedule
         self._steps.clear(i)
         self._set_params(i, ep.params)
-        self._next_t[i] = ep.schedule.next_time
+        self._next_t[i] = schedule.next_time
         self._is_karnopp[i] = ep.friction == "karnopp"
         self._friction_names[i] = ep.friction
         self._scenario_names[i] = ep.scenario.name
@@ -300,20 +312,21 @@ class PMAVectorEnv(VectorEnv):
 
     def _observe_reset(self, ix: np.ndarray) -> tuple[np.ndarray, dict]:
         """Observation and info of the envs ``ix`` just reset: the shared step with ``at_reset``."""
-        ref_out, ref_len = self._references(self._k * self.dt)
-        sub = (self._p[ix], self._z[ix], self._zdot[ix], self._u[ix], self._u[ix], self._u[ix])
         table = self._table[:, ix]
+        ref_out = self._ref(self._k * self.dt, ix)
+        ref_len = np.stack(angle_to_length_derivatives(*ref_out, fast.par_columns(table))) if self._joint \
+            else ref_out
+        sub = (self._p[ix], self._z[ix], self._zdot[ix], self._u[ix], self._u[ix], self._u[ix])
         out = self._step_fn.step(*sub, table, table, self._is_karnopp[ix], np.ones(len(ix), dtype=bool),
-                                 self._k[ix], self._n_steps[ix], ref_out[:, ix], self._consts)
+                                 self._k[ix], self._n_steps[ix], ref_out, self._consts)
         code, stuck, _, _, _, zddot, y, error = out[:8]
-        info = self._build_info(ix, self._k[ix] * self.dt, ref_out[:, ix].T, ref_len[:, ix].T, stuck, zddot,
-                                y, error, code)
+        info = self._build_info(ix, self._k[ix] * self.dt, ref_out.T, ref_len.T, stuck, zddot, y, error, code)
         obs = out[-1]
         if not self._rig.ideal_valve:
             info["u_valve"], info["_u_valve"] = self._u[ix].copy(), np.ones(len(ix), dtype=bool)
         if self._rig.measured:
             obs, p_m, y_m = self._rig.observe_reset(
-                self.num_envs, ix, self._p[ix], y, ref_out[:, ix], self._u[ix], [self._rngs[i] for i in ix],
+                self.num_envs, ix, self._p[ix], y, ref_out, self._u[ix], [self._rngs[i] for i in ix],
                 self._consts[2], self.u_max)
             self._add_readings(info, p_m, y_m)
         return obs, info

@@ -42,6 +42,15 @@ def flatten(ref: Reference) -> list[Reference] | None:
     return None
 
 
+def _unchecked(kind: type, fields: dict[str, np.ndarray]) -> Reference:
+    """A reference of ``kind`` with array ``fields``, not checked again: they are the terms of
+    references checked when they were made (or drawn from a sampler's checked ranges)."""
+    ref = object.__new__(kind)
+    for name, value in fields.items():
+        object.__setattr__(ref, name, value)
+    return ref
+
+
 class BatchedReference:
     """N references, one per env; ``__call__(t)`` gives their values as a ``(4, N)`` array.
 
@@ -122,25 +131,43 @@ class BatchedReference:
             rows = np.flatnonzero(has)
             if rows.size:
                 sub = arr[:, rows, :]
-                self._batched.append((rows, kind(**dict(zip(fields, sub, strict=True))), sub.shape[2]))
+                batched = _unchecked(kind, dict(zip(fields, sub, strict=True)))
+                self._batched.append((rows, batched, sub.shape[2]))
                 dyn[rows] = True
         dyn[list(self.other)] = True
         self.dynamic = np.flatnonzero(dyn)
         self._built = self.version
 
-    def __call__(self, t: np.ndarray) -> np.ndarray:
-        """References of all envs at their times ``t`` (shape (N,)): array (4, N)."""
+    def __call__(self, t: np.ndarray, rows: np.ndarray | None = None) -> np.ndarray:
+        """References of all envs at their times ``t`` (shape (N,)): array (4, N); with ``rows``
+        only those envs' (4, len(rows)), each value as the full call gives it."""
         if self._built != self.version:
             self._build()
-        out = self.const.copy()
-        for rows, batched, m in self._batched:
-            vals = batched(t[rows, None])
+        if rows is None:
+            out, where = self.const.copy(), None
+        else:
+            out, where = self.const[:, rows].copy(), np.full(self.n, -1)
+            where[rows] = np.arange(len(rows))
+        for env_rows, batched, m in self._batched:
+            col = env_rows
+            if where is not None:  # the terms of the asked rows alone
+                col = where[env_rows]
+                keep = col >= 0
+                if not keep.any():
+                    continue
+                env_rows, col = env_rows[keep], col[keep]
+                fields = _KINDS[type(batched)][0]
+                batched = _unchecked(type(batched), {f: getattr(batched, f)[keep] for f in fields})
+            vals = batched(t[env_rows, None])
             for d in range(4):
-                v = np.broadcast_to(vals[d], (rows.size, m))
-                acc = out[d, rows]
+                v = vals[d] if np.shape(vals[d]) == (env_rows.size, m) else \
+                    np.broadcast_to(vals[d], (env_rows.size, m))
+                acc = out[d, col]
                 for j in range(m):
                     acc = acc + v[:, j]
-                out[d, rows] = acc
+                out[d, col] = acc
         for i in self.other:
-            out[:, i] = [float(v) for v in self.refs[i](float(t[i]))]
+            k = i if where is None else where[i]
+            if k >= 0:
+                out[:, k] = [float(v) for v in self.refs[i](float(t[i]))]
         return out
