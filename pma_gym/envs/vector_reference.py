@@ -70,6 +70,17 @@ class BatchedReference:
         self._batched: list[tuple[np.ndarray, Reference, int]] = []
         self.dynamic = np.zeros(0, dtype=np.int64)
 
+    def _room(self, kind: type, m: int) -> np.ndarray:
+        """The parameters of ``kind``, (fields, N, terms) with room for ``m`` terms per env (more
+        are padded with terms that are exactly zero)."""
+        fields, neutral = _KINDS[kind]
+        arr = self.params[kind]
+        if m > arr.shape[2]:
+            pad = np.empty((len(fields), self.n, m - arr.shape[2]))
+            pad[:] = np.asarray(neutral)[:, None, None]
+            arr = self.params[kind] = np.concatenate([arr, pad], axis=2)
+        return arr
+
     def set(self, i: int, ref: Reference) -> None:
         """Make env ``i`` follow ``ref``."""
         if self.refs[i] is ref:
@@ -84,11 +95,7 @@ class BatchedReference:
             self.other.discard(i)
         for kind, (fields, neutral) in _KINDS.items():
             mine = [t for t in terms if type(t) is kind]
-            arr = self.params[kind]
-            if len(mine) > arr.shape[2]:
-                pad = np.empty((len(fields), self.n, len(mine) - arr.shape[2]))
-                pad[:] = np.asarray(neutral)[:, None, None]
-                arr = self.params[kind] = np.concatenate([arr, pad], axis=2)
+            arr = self._room(kind, len(mine))
             arr[:, i, :] = np.asarray(neutral)[:, None]
             for j, term in enumerate(mine):
                 arr[:, i, j] = [float(getattr(term, f)) for f in fields]
@@ -109,13 +116,8 @@ class BatchedReference:
         sine = terms.sine[:, None, :] if terms.sine[:, 1].any() else zero_sine
         for kind, rows in ((Constant, terms.level[:, None, None]), (SmoothStep, terms.steps),
                            (Sinusoid, sine)):
-            fields, neutral = _KINDS[kind]
-            arr = self.params[kind]
-            if rows.shape[1] > arr.shape[2]:
-                pad = np.empty((len(fields), self.n, rows.shape[1] - arr.shape[2]))
-                pad[:] = np.asarray(neutral)[:, None, None]
-                arr = self.params[kind] = np.concatenate([arr, pad], axis=2)
-            arr[:, ix, :] = np.asarray(neutral)[:, None, None]
+            arr = self._room(kind, rows.shape[1])
+            arr[:, ix, :] = np.asarray(_KINDS[kind][1])[:, None, None]
             arr[:, ix, :rows.shape[1]] = np.moveaxis(rows, 2, 0)
         self.const[:, ix] = 0.0
         self.const[0, ix] = terms.level
