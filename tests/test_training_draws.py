@@ -16,7 +16,8 @@ from scipy import stats
 
 from pma_gym.envs.vector import PMAVectorEnv
 from pma_gym.envs.vector_reference import BatchedReference
-from pma_gym.params import ATM
+from pma_gym.model import fast
+from pma_gym.params import ATM, PMAParams
 from pma_gym.scenarios import HoldableRandomScenario, RandomScenario, holding_pressure
 
 N = 4000
@@ -166,3 +167,15 @@ def test_drawn_start_outside_the_envs_working_range_is_a_clear_error():
     env = PMAVectorEnv(8, plant="length", scenario="random", params={"z_min": 0.06})
     with pytest.raises(ValueError, match=r"scenario 'random' drew z_init = .* working range"):
         env.reset(seed=0)
+
+
+@pytest.mark.parametrize("changes", [
+    {"ms": [0.6, 0.7, 0.8]}, {"ms": [0.6, 0.7, 0.8], "ps": [2.6e5, 3e5, 4e5]},
+    {"T": [290.0, 300.0, 310.0], "F_thr": [0.2, 0.3, 0.4]},
+])
+def test_drawn_parameter_columns_are_the_packed_parameter_sets(changes):
+    # the derived constants a1..a10 and z_upper follow the changed fields, as a PMAParams' do
+    table = fast.param_table(PMAParams(), 3, {k: np.array(v) for k, v in changes.items()})
+    for k in range(3):
+        want = fast.pack_params(PMAParams(**{name: v[k] for name, v in changes.items()}))
+        np.testing.assert_allclose(table[:, k], want, rtol=1e-15, atol=0)

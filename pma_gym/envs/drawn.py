@@ -11,14 +11,17 @@ import numpy as np
 
 from pma_gym.envs.episode import EnvSettings, check_episode
 from pma_gym.model import fast
+from pma_gym.model.plant import Plant
 
 
-def start_state(settings: EnvSettings, table: np.ndarray, ix: np.ndarray, d: Any) -> tuple[int, np.ndarray]:
+def start_state(settings: EnvSettings, plant: Plant, base: np.ndarray, table: np.ndarray, ix: np.ndarray,
+                d: Any) -> tuple[int, np.ndarray]:
     """Write the drawn episodes ``d``'s parameters at t = 0 into the columns ``ix`` of the
-    packed ``table`` (the env's parameters with the draw's changes); returns the episodes'
-    length in steps and their pressures at rest at ``d.z_init`` (thesis 4.48), checked."""
+    packed ``table`` (``base``: the env's parameters, packed; with the draw's changes); returns
+    the episodes' length in steps and their pressures at rest at ``d.z_init`` (thesis 4.48 for
+    ``plant``, ``settings.plant_model``), checked."""
     n_steps = check_episode(settings, d.name, d.duration, "thesis", dict.fromkeys(d.params, "drawn values"))
-    table[:, ix] = fast.pack_params(settings.base_params)[:, None]
+    table[:, ix] = base[:, None]
     fast.update_columns(table, ix, d.params)
     par = fast.par_columns(table[:, ix])
     z = d.z_init
@@ -26,7 +29,7 @@ def start_state(settings: EnvSettings, table: np.ndarray, ix: np.ndarray, d: Any
     if settings.plant == "joint":
         hi = np.minimum(hi, par.z0)
     with np.errstate(all="ignore"):
-        p = settings.plant_model.equilibrium_pressure(z, par)
+        p = plant.equilibrium_pressure(z, par)
     bad = np.flatnonzero(~((lo < z) & (z < hi) & np.isfinite(p) & (p > 0)))
     if bad.size:
         k = int(bad[0])

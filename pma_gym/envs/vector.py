@@ -151,6 +151,7 @@ class PMAVectorEnv(VectorEnv):
         fixed = [s for src in self._sources
                  for s in (src.scenarios if isinstance(src, FixedScenarioSet) else [src])]
         self._starts: dict[int, Any] = {id(s): None for s in fixed if isinstance(s, Scenario)}
+        self._plant_model, self._base_column = cfg.plant_model, fast.pack_params(cfg.base_params)
         self._steps = StepArrays(n)  # the parameter steps of drawn episodes (ParamSchedule None)
         self._table = np.zeros((fast.N_PAR, n))
         self._table_before = np.zeros((fast.N_PAR, n))  # the parameters of a step at whose end some change
@@ -240,7 +241,7 @@ class PMAVectorEnv(VectorEnv):
     def _start_draws(self, ix: np.ndarray, d: Any) -> None:
         """Start the episodes a sampler drew as arrays (``d``, one row per env of ``ix``)."""
         old_geometry = self._table[self._geometry][:, ix]
-        n_steps, p = start_state(self.settings, self._table, ix, d)
+        n_steps, p = start_state(self.settings, self._plant_model, self._base_column, self._table, ix, d)
         self._params_info = None
         if not np.array_equal(old_geometry, self._table[self._geometry][:, ix]):
             self._table_version += 1

@@ -75,6 +75,8 @@ def par_columns(table: np.ndarray) -> Any:
 
 
 _ROW = {name: j for j, name in enumerate(PAR_FIELDS)}
+#: the fields the derived constants (``params.derived_constants``, ``z_upper``) are made of
+_DERIVED_FROM = frozenset(("eta", "R", "T", "ps", "c", "chi", "f", "h", "z_max"))
 
 
 def param_table(base: PMAParams, m: int, changes: dict[str, Any]) -> np.ndarray:
@@ -90,6 +92,8 @@ def update_columns(table: np.ndarray, ix: np.ndarray, changes: dict[str, Any]) -
     known to be valid, e.g. drawn from a sampler's validated ranges)."""
     for name, values in changes.items():
         table[_ROW[name], ix] = values
+    if changes and _DERIVED_FROM.isdisjoint(changes):
+        return  # e.g. masses and friction thresholds: no derived constant depends on them
     sub = par_columns(table[:, ix])
     derived = {**_params.derived_constants(sub), "z_upper": PMAParams.z_upper.fget(sub)}
     for name, values in derived.items():
