@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from pma_gym.references import Constant, Reference, Sinusoid, SmoothStep, Sum, _Clamped
+from pma_gym.references import Constant, Reference, Sinusoid, SmoothStep, SmoothTerms, Sum, _Clamped
 
 #: kind -> (fields, the parameters of a term that is exactly zero)
 _KINDS: dict[type, tuple[tuple[str, ...], tuple[float, ...]]] = {
@@ -42,6 +42,15 @@ def flatten(ref: Reference) -> list[Reference] | None:
     return None
 
 
+def _unchecked(kind: type, fields: dict[str, np.ndarray]) -> Reference:
+    """A reference of ``kind`` with array ``fields``, not checked again: they are the terms of
+    references checked when they were made (or drawn from a sampler's checked ranges)."""
+    ref = object.__new__(kind)
+    for name, value in fields.items():
+        object.__setattr__(ref, name, value)
+    return ref
+
+
 class BatchedReference:
     """N references, one per env; ``__call__(t)`` gives their values as a ``(4, N)`` array.
 
@@ -61,6 +70,17 @@ class BatchedReference:
         self._batched: list[tuple[np.ndarray, Reference, int]] = []
         self.dynamic = np.zeros(0, dtype=np.int64)
 
+    def _room(self, kind: type, m: int) -> np.ndarray:
+        """The parameters of ``kind``, (fields, N, terms) with room for ``m`` terms per env (more
+        are padded with terms that are exactly zero)."""
+        fields, neutral = _KINDS[kind]
+        arr = self.params[kind]
+        if m > arr.shape[2]:
+            pad = np.empty((len(fields), self.n, m - arr.shape[2]))
+            pad[:] = np.asarray(neutral)[:, None, None]
+            arr = self.params[kind] = np.concatenate([arr, pad], axis=2)
+        return arr
+
     def set(self, i: int, ref: Reference) -> None:
         """Make env ``i`` follow ``ref``."""
         if self.refs[i] is ref:
@@ -75,11 +95,7 @@ class BatchedReference:
             self.other.discard(i)
         for kind, (fields, neutral) in _KINDS.items():
             mine = [t for t in terms if type(t) is kind]
-            arr = self.params[kind]
-            if len(mine) > arr.shape[2]:
-                pad = np.empty((len(fields), self.n, len(mine) - arr.shape[2]))
-                pad[:] = np.asarray(neutral)[:, None, None]
-                arr = self.params[kind] = np.concatenate([arr, pad], axis=2)
+            arr = self._room(kind, len(mine))
             arr[:, i, :] = np.asarray(neutral)[:, None]
             for j, term in enumerate(mine):
                 arr[:, i, j] = [float(getattr(term, f)) for f in fields]
@@ -88,6 +104,23 @@ class BatchedReference:
             if type(term) is Constant:
                 level = level + float(term.value)  # Constant(v)(t) = v + 0*t = v, summed in order
         self.const[:, i] = (level, 0.0, 0.0, 0.0)
+
+    def set_terms(self, ix: np.ndarray, terms: SmoothTerms) -> None:
+        """Make envs ``ix`` follow the rows of a batch of ``random_smooth`` references (arrays; the
+        terms in the order of ``flatten`` of ``terms.reference(k)``, so both evaluate alike)."""
+        self.version += 1
+        for i in ix:
+            self.refs[i] = None
+            self.other.discard(int(i))
+        zero_sine = np.zeros((len(ix), 0, 4))
+        sine = terms.sine[:, None, :] if terms.sine[:, 1].any() else zero_sine
+        for kind, rows in ((Constant, terms.level[:, None, None]), (SmoothStep, terms.steps),
+                           (Sinusoid, sine)):
+            arr = self._room(kind, rows.shape[1])
+            arr[:, ix, :] = np.asarray(_KINDS[kind][1])[:, None, None]
+            arr[:, ix, :rows.shape[1]] = np.moveaxis(rows, 2, 0)
+        self.const[:, ix] = 0.0
+        self.const[0, ix] = terms.level
 
     def _build(self) -> None:
         self._batched = []
@@ -100,25 +133,43 @@ class BatchedReference:
             rows = np.flatnonzero(has)
             if rows.size:
                 sub = arr[:, rows, :]
-                self._batched.append((rows, kind(**dict(zip(fields, sub, strict=True))), sub.shape[2]))
+                batched = _unchecked(kind, dict(zip(fields, sub, strict=True)))
+                self._batched.append((rows, batched, sub.shape[2]))
                 dyn[rows] = True
         dyn[list(self.other)] = True
         self.dynamic = np.flatnonzero(dyn)
         self._built = self.version
 
-    def __call__(self, t: np.ndarray) -> np.ndarray:
-        """References of all envs at their times ``t`` (shape (N,)): array (4, N)."""
+    def __call__(self, t: np.ndarray, rows: np.ndarray | None = None) -> np.ndarray:
+        """References of all envs at their times ``t`` (shape (N,)): array (4, N); with ``rows``
+        only those envs' (4, len(rows)), each value as the full call gives it."""
         if self._built != self.version:
             self._build()
-        out = self.const.copy()
-        for rows, batched, m in self._batched:
-            vals = batched(t[rows, None])
+        if rows is None:
+            out, where = self.const.copy(), None
+        else:
+            out, where = self.const[:, rows].copy(), np.full(self.n, -1)
+            where[rows] = np.arange(len(rows))
+        for env_rows, batched, m in self._batched:
+            col = env_rows
+            if where is not None:  # the terms of the asked rows alone
+                col = where[env_rows]
+                keep = col >= 0
+                if not keep.any():
+                    continue
+                env_rows, col = env_rows[keep], col[keep]
+                fields = _KINDS[type(batched)][0]
+                batched = _unchecked(type(batched), {f: getattr(batched, f)[keep] for f in fields})
+            vals = batched(t[env_rows, None])
             for d in range(4):
-                v = np.broadcast_to(vals[d], (rows.size, m))
-                acc = out[d, rows]
+                v = vals[d] if np.shape(vals[d]) == (env_rows.size, m) else \
+                    np.broadcast_to(vals[d], (env_rows.size, m))
+                acc = out[d, col]
                 for j in range(m):
                     acc = acc + v[:, j]
-                out[d, rows] = acc
+                out[d, col] = acc
         for i in self.other:
-            out[:, i] = [float(v) for v in self.refs[i](float(t[i]))]
+            k = i if where is None else where[i]
+            if k >= 0:
+                out[:, k] = [float(v) for v in self.refs[i](float(t[i]))]
         return out
