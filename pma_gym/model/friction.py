@@ -25,9 +25,15 @@ def never_stuck(zdot: Any, f_net: Any, params: PMAParams) -> Any:
     return np.zeros(np.shape(zdot), dtype=bool)
 
 
+def below_thresholds(rate: Any, load: Any, rate_thr: Any, load_thr: Any) -> Any:
+    """The Karnopp stick condition |rate| < rate_thr and |load| < load_thr, for a length (m/s, N)
+    or a joint angle (rad/s, N m): the one place the rule is written."""
+    return (np.abs(rate) < rate_thr) & (np.abs(load) < load_thr)
+
+
 def karnopp_stuck(zdot: Any, f_net: Any, params: PMAParams) -> Any:
     """Karnopp stick test |zdot| < zdot_thr and |F_net| < F_thr (thesis 3.1.1, docs/model.md 1.4)."""
-    return (np.abs(zdot) < params.zdot_thr) & (np.abs(f_net) < params.F_thr)
+    return below_thresholds(zdot, f_net, params.zdot_thr, params.F_thr)
 
 
 FRICTIONS: dict[str, Callable[[Any, Any, PMAParams], Any]] = {
