@@ -272,3 +272,17 @@ def test_one_plant_call_is_the_batch_call_on_scalars():
 def test_bad_controller_option_is_named(kw, match):
     with pytest.raises(ValueError, match=match):
         AntagonistFlatness(**kw)
+
+
+def test_karnopp_stick_holds_the_angle_and_moves_only_the_pressures():
+    # at rest with a net torque below tau_thr: stuck; with one above: slipping
+    theta = np.array([0.5, 0.5])
+    p1, p2 = ant.flat_pressures(theta, 0.0, 0.0, 2 * (P.p0 + 0.8 * BAR), P, J)
+    p1 = p1 + np.array([0.5, 2.0]) * J.tau_thr / (J.r * (P.a10 * (J.z_n - J.r * 0.5) ** 2 - P.a8))
+    omega = np.zeros(2)
+    stuck = ant.joint_stuck(theta, omega, p1, p2, P, J, "karnopp")
+    assert stuck.tolist() == [True, False]
+    assert not ant.joint_stuck(theta, omega, p1, p2, P, J).any()  # viscous: never
+    th, om, q1, _ = ant.step(theta, omega, p1, p2, 1.0, 0.0, P, J, friction="karnopp")
+    assert th[0] == theta[0] and om[0] == 0.0 and q1[0] > p1[0]  # held; the pressure still rises
+    assert th[1] > theta[1]

@@ -140,21 +140,25 @@ def simulate(runs: list[Run], controller: Callable, params: PMAParams | None = N
 
 
 def figures(trace: Trace, i: int, params: PMAParams | None = None, u_max: float = 5.0) -> dict[str, Any]:
-    """Run i's figures: angle error rms/max [mrad] over its window, pressure ranges [bar g], voltage
-    ranges [V], saturated steps [%], the largest relative co-contraction error [%] and slack steps."""
-    w = trace.window(i)
-    err = (trace.theta[w, i] - trace.theta_ref[w, i]) * 1e3
-    wu = w[:-1]
-    u1, u2 = trace.u1[wu, i], trace.u2[wu, i]
+    """Run i's figures: the angle error rms/max/final [mrad] and the largest co-contraction error
+    [% of y2_d] over its window; over the whole run the pressure ranges [bar g], the voltage
+    ranges [V], the steps with a saturated valve [%], the steps with a slack tendon and the peak
+    angle error [mrad]."""
+    w, run = trace.window(i), trace.t <= trace.runs[i].duration + 1e-12
+    err = (trace.theta[:, i] - trace.theta_ref[:, i]) * 1e3
+    u1, u2 = trace.u1[run[1:], i], trace.u2[run[1:], i]
     p0 = (params or PMAParams()).p0
     y2e = np.abs(trace.y2[w, i] - trace.y2_ref[w, i]) / np.abs(trace.y2_ref[w, i])
     sat = (np.abs(u1) >= u_max - 1e-9) | (np.abs(u2) >= u_max - 1e-9)
+
+    def bar_range(p: np.ndarray) -> tuple[float, float]:
+        return float((p[run, i].min() - p0) / BAR), float((p[run, i].max() - p0) / BAR)
+
     return {
-        "rms": float(np.sqrt(np.mean(err**2))), "max": float(np.max(np.abs(err))),
-        "final": float(err[-1]),
-        "p1": (float((trace.p1[w, i].min() - p0) / BAR), float((trace.p1[w, i].max() - p0) / BAR)),
-        "p2": (float((trace.p2[w, i].min() - p0) / BAR), float((trace.p2[w, i].max() - p0) / BAR)),
+        "rms": float(np.sqrt(np.mean(err[w] ** 2))), "max": float(np.max(np.abs(err[w]))),
+        "final": float(err[w][-1]), "peak": float(np.max(np.abs(err[run]))),
+        "p1": bar_range(trace.p1), "p2": bar_range(trace.p2),
         "u1": (float(u1.min()), float(u1.max())), "u2": (float(u2.min()), float(u2.max())),
         "sat": float(100 * np.mean(sat)), "y2_err": float(100 * y2e.max()),
-        "slack": int(np.sum(trace.slack[w, i])),
+        "slack": int(np.sum(trace.slack[run, i])),
     }

@@ -1,0 +1,162 @@
+"""The antagonistic joint's reference runs under the MIMO flatness controller, beside the figures
+of an independent prototype (docs/model.md 11.6).
+
+Runs (each starting on its reference with the pressures of the flat parametrisation, 1 ms, exact
+state): step 0 -> 0.8 rad, 0.5 Hz sine, co-contraction step at 0.5 rad, +30 % link mass and
+inertia at 0.8 rad (the controller keeps the nominal values; model and measured theta''), the
+0.25 / 0.15 / 0.10 s steps of the limit scan with and without the angle-first rule, and the step
+with Karnopp friction on the joint. Output (a) is the pressure sum, (b) the stiffness S.
+Errors in mrad over each run's window; pressures in bar gauge, voltages in V over the whole run.
+Run: ``python benchmarks/antagonist_spec.py [--valve physical|thesis]`` (about a minute or two).
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+
+import numpy as np
+
+from baselines.antagonist import AntagonistFlatness
+from pma_gym.model import antagonist as ant
+from pma_gym.model.antagonist_runs import Run, figures, simulate, spec_runs, step_run
+from pma_gym.params import PMAParams
+
+# the prototype's figures: rms / max [mrad], p1, p2 [bar g], u1, u2 [V], saturated steps, other
+# (physical valve; thesis valve where it differs, from the prototype's brackets)
+_STEP_A = "0.036 / 0.10 | 0.80..1.32 | 0.28..0.80 | 0..0.32 | -0.55..0 | none | S 0.129..0.135"
+_STEP_B = "0.037 / 0.10 | 0.80..1.37 | 0.31..0.80 | 0..0.33 | -0.53..0 | none | p_bar 0.80..0.84"
+_SINE = "0.030 / 0.04 | 0.49..1.11 | 0.49..1.11 | -0.31..0.19 | same | none | "
+_COCON = "0.013 / 0.06 | 0.66..1.85 | 0.14..0.95 | -1.19..1.00 | -0.93..0.43 | none | y2 error "
+_MASS = "| 1.32..1.38 | 0.22..0.28 | -0.05..0.11 | -0.13..0.03 | none | -68.1 = (J23)"
+_MASS_M = ("| 1.32..1.42 | 0.19..0.28 | -0.04..0.57 | -0.74..0.02 | none | "
+           "peak 6.9, within 1 mrad after 0.24 s")
+PROTOTYPE = {
+    ("step", "a"): _STEP_A,
+    ("step", "b"): _STEP_B,
+    ("sine", "a"): _SINE + "S 0.133..0.135",
+    ("sine", "b"): _SINE + "p_bar 0.79..0.80",
+    ("cocon", "a"): _COCON + "0.08 %",
+    ("cocon", "b"): _COCON + "0.20 %",
+    ("mass, model", "a"): "68.1 / 68.1 " + _MASS,
+    ("mass, measured", "a"): "0.000 / 0.00 " + _MASS_M,
+    ("step 0.25 s", "a"): "max 0.53 (thesis 0.46) | | | | -2.3 | 0 % |",
+    ("step 0.15 s, no rule", "a"): "max 145 (thesis 17.6) | | | | | 5.5 % (thesis 1.3 %) | needs 0.55 N m",
+    ("step 0.10 s, no rule", "a"): "max 472 (thesis 257) | | | | | 5.7 % (thesis 5.6 %) |",
+    ("step + Karnopp, model", "a"): "0.22 / 0.97 | as step | | | | none | 77 % of steps stuck",
+    ("step + Karnopp, measured", "a"): "0.046 / 0.22 | as step | | | | none |",
+}
+
+
+def _named(run: Run, name: str) -> Run:
+    return dataclasses.replace(run, name=name)
+
+
+def batch(output: str) -> tuple[list[Run], np.ndarray, np.ndarray]:
+    """The runs of one batch with their acceleration (True: measured) and angle-first flags."""
+    runs = spec_runs()
+    rows = [(runs["step"], True, True), (runs["sine"], True, True), (runs["cocon"], True, True),
+            (_named(runs["mass"], "mass, measured"), True, True),
+            (_named(runs["mass"], "mass, model"), False, True)]
+    if output == "sigma":
+        for d in (0.25, 0.15, 0.10):
+            rows.append((step_run(d, f"step {d:.2f} s"), True, True))
+            if d < 0.2:
+                rows.append((step_run(d, f"step {d:.2f} s, no rule"), True, False))
+    return [r for r, _, _ in rows], np.array([m for _, m, _ in rows]), np.array([p for _, _, p in rows])
+
+
+def recovery(trace, i: int, t_step: float, tol: float = 1e-3) -> float:
+    """Seconds after t_step until the angle error stays within tol."""
+    err = np.abs(trace.theta[:, i] - trace.theta_ref[:, i])
+    after = trace.t >= t_step
+    outside = np.nonzero(after & (err > tol))[0]
+    return float(trace.t[outside[-1]] - t_step) if outside.size else 0.0
+
+
+def rows(valve: str, output: str, params: PMAParams, joint: ant.AntagonistParams) -> list[str]:
+    runs, measured, rule = batch(output)
+    ctrl = AntagonistFlatness(params, joint, "nominal", measured, output, valve, priority=rule)  # = oracle
+    trace = simulate(runs, ctrl, params, joint, output, valve)  # but for the mass step, unannounced
+    tag = "a" if output == "sigma" else "b"
+    out = []
+    for i, run in enumerate(runs):
+        f = figures(trace, i, params)
+        other = f"y2 error {f['y2_err']:.2f} %, slack steps {f['slack']}"
+        if run.name == "mass, measured":
+            other += f", peak {f['peak']:.1f}, within 1 mrad after {recovery(trace, i, run.mass_time):.2f} s"
+        elif run.name == "mass, model":
+            other += f", (J23) {1e3 * ant.standing_error(0.8, 0.3 * joint.m, params, joint):.1f}"
+        out.append(_row(run.name, tag, f, other))
+    return out
+
+
+def karnopp_rows(valve: str, params: PMAParams, joint: ant.AntagonistParams) -> list[str]:
+    runs = [_named(step_run(), "step + Karnopp, model"), _named(step_run(), "step + Karnopp, measured")]
+    ctrl = AntagonistFlatness(params, joint, "nominal", np.array([False, True]), "sigma", valve)
+    trace = simulate(runs, ctrl, params, joint, "sigma", valve, friction="karnopp")
+    stuck = ant.joint_stuck(trace.theta, trace.omega, trace.p1, trace.p2, params, joint, "karnopp")[:-1]
+    out = []
+    for i, run in enumerate(runs):
+        f = figures(trace, i, params)
+        out.append(_row(run.name, "a", f, f"{100 * np.mean(stuck[:, i]):.0f} % of steps stuck"))
+    return out
+
+
+def _row(name: str, tag: str, f: dict, other: str) -> str:
+    here = (f"{f['rms']:.3f} / {f['max']:.3g} | {f['p1'][0]:.2f}..{f['p1'][1]:.2f} | "
+            f"{f['p2'][0]:.2f}..{f['p2'][1]:.2f} | {f['u1'][0]:.2f}..{f['u1'][1]:.2f} | "
+            f"{f['u2'][0]:.2f}..{f['u2'][1]:.2f} | {f['sat']:.1f} % | {other}")
+    ref = PROTOTYPE.get((name, tag), "")
+    line = f"| {name} | ({tag}) | {here} |"
+    return f"{line}\n|  | prototype | {ref} |" if ref else line
+
+
+def statics(params: PMAParams, joint: ant.AntagonistParams) -> None:
+    """The static figures: stiffness, decoupling matrix, torque authority, standing error."""
+    p0, bar = params.p0, 1e5
+    print("stiffness at theta = 0 [N m/rad], p_bar 0.2 / 0.8 / 2.0 bar g:")
+    kinds = (("S (fixed pressures)", ant.pressure_stiffness), ("closed valves", ant.closed_valve_stiffness))
+    for name, fn in kinds:
+        vals = [fn(0.0, p0 + pb * bar, p0 + pb * bar, params, joint) for pb in (0.2, 0.8, 2.0)]
+        print(f"  {name}: " + " / ".join(f"{v:.3f}" for v in vals))
+    print("decoupling matrix, theta [rad]: det/det(0), row-normalised condition number")
+    for out in ant.OUTPUTS:
+        d0 = ant.decoupling_determinant(0.0, params, joint, out)
+        cells = []
+        for th in (0.0, 0.4, 0.8, 1.2):
+            d = np.array(ant.decoupling_matrix(th, params, joint, out), dtype=float).reshape(2, 2)
+            d = d / np.linalg.norm(d, axis=1, keepdims=True)
+            cells.append(f"{th:.1f}: {ant.decoupling_determinant(th, params, joint, out) / d0:.3f}, "
+                         f"{np.linalg.cond(d):.2f}")
+        print(f"  ({'a' if out == 'sigma' else 'b'}) det(0) = {d0:.3g}; " + "; ".join(cells))
+    for pb in (0.8, (params.ps - p0) / 2 / bar):
+        lo, hi = ant.torque_authority(0.0, 2 * (p0 + pb * bar), params, joint)
+        print(f"torque authority at theta = 0, p_bar {pb:.2f} bar g: {lo:.3f} .. {hi:.3f} N m")
+    e = ant.standing_error(0.8, 0.3 * joint.m, params, joint)
+    print(f"standing error (J23), +30 % link mass at 0.8 rad, model theta'': {1e3 * e:.1f} mrad")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--valve", choices=["physical", "thesis"], default="physical",
+                        help="the valve of both muscles (default: physical)")
+    parser.add_argument("--no-stiffness", action="store_true", help="skip the runs with output (b), S")
+    args = parser.parse_args()
+    params, joint = PMAParams(), ant.AntagonistParams()
+    statics(params, joint)
+    print(f"valve: {args.valve}; angle error [mrad], pressures [bar g], voltages [V]")
+    print("| run | y2 | rms / max | p1 | p2 | u1 | u2 | saturated | other |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    for line in rows(args.valve, "sigma", params, joint):
+        print(line)
+    if not args.no_stiffness:
+        for line in rows(args.valve, "stiffness", params, joint):
+            print(line)
+    for line in karnopp_rows(args.valve, params, joint):
+        print(line)
+
+
+if __name__ == "__main__":
+    main()
