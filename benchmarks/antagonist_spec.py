@@ -82,7 +82,9 @@ def rows(valve: str, output: str, params: PMAParams, joint: ant.AntagonistParams
     out = []
     for i, run in enumerate(runs):
         f = figures(trace, i, params)
-        other = f"y2 error {f['y2_err']:.2f} %, slack steps {f['slack']}"
+        other = f"y2 error {f['y2_err']:.2f} %, smallest pull {f['pull']:.1f} N, slack steps {f['slack']}"
+        other += (f", S {f['S'][0]:.3f}..{f['S'][1]:.3f}" if output == "sigma"
+                  else f", p_bar {f['p_bar'][0]:.2f}..{f['p_bar'][1]:.2f}")
         if run.name == "mass, measured":
             other += f", peak {f['peak']:.1f}, within 1 mrad after {recovery(trace, i, run.mass_time):.2f} s"
         elif run.name == "mass, model":
@@ -133,6 +135,7 @@ def statics(params: PMAParams, joint: ant.AntagonistParams) -> None:
     for pb in (0.8, (params.ps - p0) / 2 / bar):
         lo, hi = ant.torque_authority(0.0, 2 * (p0 + pb * bar), params, joint)
         print(f"torque authority at theta = 0, p_bar {pb:.2f} bar g: {lo:.3f} .. {hi:.3f} N m")
+    print(f"gravity torque at 1.2 rad: {ant.gravity_torque(1.2, params, joint):.3f} N m")
     e = ant.standing_error(0.8, 0.3 * joint.m, params, joint)
     print(f"standing error (J23), +30 % link mass at 0.8 rad, model theta'': {1e3 * e:.1f} mrad")
 

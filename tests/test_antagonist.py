@@ -286,3 +286,14 @@ def test_karnopp_stick_holds_the_angle_and_moves_only_the_pressures():
     th, om, q1, _ = ant.step(theta, omega, p1, p2, 1.0, 0.0, P, J, friction="karnopp")
     assert th[0] == theta[0] and om[0] == 0.0 and q1[0] > p1[0]  # held; the pressure still rises
     assert th[1] > theta[1]
+
+
+def test_a_stiffness_command_maps_to_the_pressure_sum_that_gives_it_at_rest():
+    theta = np.array([-0.8, 0.0, 0.5, 1.1])
+    sigma = ant.sigma_for_stiffness(theta, 0.2, P, J)
+    p1, p2 = ant.flat_pressures(theta, 0.0, 0.0, sigma, P, J)
+    np.testing.assert_allclose(ant.pressure_stiffness(theta, p1, p2, P, J), 0.2, rtol=1e-12)
+    np.testing.assert_allclose(ant.slip_acceleration(theta, 0.0, p1, p2, P, J), 0.0, atol=1e-9)
+    # at theta = 0 by hand: 2 r^2 (2 a10 z_n p_bar + K) = S
+    p_bar = (0.2 / (2 * J.r**2) - P.K) / (2 * P.a10 * J.z_n)
+    assert sigma[1] == pytest.approx(2 * (P.p0 + p_bar), rel=1e-12)

@@ -345,6 +345,13 @@ def stiffness_for_sigma(theta: Any, sigma: Any, params: PMAParams,
     return pressure_stiffness(theta, p1, p2, params, joint), slope
 
 
+def sigma_for_stiffness(theta: Any, stiffness: Any, params: PMAParams, joint: AntagonistParams) -> Any:
+    """The pressure sum [Pa] that gives the stiffness S [N m/rad] at rest at theta: a stiffness
+    command mapped to output (a) through (J11) and (J16), exact because S is affine in sigma."""
+    s0, slope = stiffness_for_sigma(theta, 2.0 * params.p0 + 0.0 * stiffness, params, joint)
+    return 2.0 * params.p0 + (stiffness - s0) / slope
+
+
 def torque_authority(theta: Any, sigma: Any, params: PMAParams, joint: AntagonistParams) -> tuple[Any, Any]:
     """(tau_min, tau_max) [N m] the muscles can hold at theta with pressures in [p0, ps] and sum sigma (J22).
 

@@ -80,7 +80,9 @@ class Trace:
     y2_ref: np.ndarray
     u1: np.ndarray
     u2: np.ndarray
-    slack: np.ndarray
+    slack: np.ndarray  # a tendon slack (its pull clamped at zero)
+    pull: np.ndarray  # the smaller of the two pulls, N
+    stiffness: np.ndarray  # S (J11), N m/rad
 
     def window(self, i: int) -> np.ndarray:
         """Mask of the samples inside run i's window."""
@@ -134,16 +136,19 @@ def simulate(runs: list[Run], controller: Callable, params: PMAParams | None = N
         states.append((theta, omega, p1, p2))
     theta, omega, p1, p2 = (np.array(x) for x in zip(*states, strict=True))
     u1, u2 = (np.array(x) for x in zip(*volts, strict=True))
-    _, _, s1, s2 = ant.tendon_pulls(p1, p2, theta, params, joint)
+    t1, t2, s1, s2 = ant.tendon_pulls(p1, p2, theta, params, joint)
     y2 = ant.co_contraction(theta, p1, p2, params, joint, output)
-    return Trace(list(runs), t, theta, omega, p1, p2, theta_ref[0], y2, y2_ref[0], u1, u2, s1 | s2)
+    stiff = ant.pressure_stiffness(theta, p1, p2, params, joint)
+    return Trace(list(runs), t, theta, omega, p1, p2, theta_ref[0], y2, y2_ref[0], u1, u2, s1 | s2,
+                 np.minimum(t1, t2), stiff)
 
 
 def figures(trace: Trace, i: int, params: PMAParams | None = None, u_max: float = 5.0) -> dict[str, Any]:
     """Run i's figures: the angle error rms/max/final [mrad] and the largest co-contraction error
     [% of y2_d] over its window; over the whole run the pressure ranges [bar g], the voltage
-    ranges [V], the steps with a saturated valve [%], the steps with a slack tendon and the peak
-    angle error [mrad]."""
+    ranges [V], the steps with a saturated valve [%], the steps with a slack tendon, the smallest
+    pull [N], the ranges of S [N m/rad] and of the mean gauge pressure [bar g] and the peak angle
+    error [mrad]."""
     w, run = trace.window(i), trace.t <= trace.runs[i].duration + 1e-12
     err = (trace.theta[:, i] - trace.theta_ref[:, i]) * 1e3
     u1, u2 = trace.u1[run[1:], i], trace.u2[run[1:], i]
@@ -160,5 +165,7 @@ def figures(trace: Trace, i: int, params: PMAParams | None = None, u_max: float 
         "p1": bar_range(trace.p1), "p2": bar_range(trace.p2),
         "u1": (float(u1.min()), float(u1.max())), "u2": (float(u2.min()), float(u2.max())),
         "sat": float(100 * np.mean(sat)), "y2_err": float(100 * y2e.max()),
-        "slack": int(np.sum(trace.slack[run, i])),
+        "slack": int(np.sum(trace.slack[run, i])), "pull": float(trace.pull[run, i].min()),
+        "S": (float(trace.stiffness[run, i].min()), float(trace.stiffness[run, i].max())),
+        "p_bar": bar_range((trace.p1 + trace.p2) / 2),
     }
