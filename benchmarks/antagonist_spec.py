@@ -136,6 +136,14 @@ def statics(params: PMAParams, joint: ant.AntagonistParams) -> None:
         lo, hi = ant.torque_authority(0.0, 2 * (p0 + pb * bar), params, joint)
         print(f"torque authority at theta = 0, p_bar {pb:.2f} bar g: {lo:.3f} .. {hi:.3f} N m")
     print(f"gravity torque at 1.2 rad: {ant.gravity_torque(1.2, params, joint):.3f} N m")
+    t = np.arange(0.0, 2.0, 1e-4)
+    for d in (0.25, 0.15, 0.10):  # the torque a step's reference needs against what the muscles give
+        th, th1, th2, _ = step_run(d).theta(t)
+        need = joint.J * th2 + joint.b * th1 + ant.gravity_torque(th, params, joint)
+        lo, hi = ant.torque_authority(th, 2 * (p0 + 0.8 * bar), params, joint)
+        outside = 100 * np.mean((need > hi) | (need < lo))
+        print(f"step in {d:.2f} s: needs {need.min():.3f} .. {need.max():.3f} N m; "
+              f"outside the authority at 0.8 bar g in {outside:.1f} % of the run")
     e = ant.standing_error(0.8, 0.3 * joint.m, params, joint)
     print(f"standing error (J23), +30 % link mass at 0.8 rad, model theta'': {1e3 * e:.1f} mrad")
 
