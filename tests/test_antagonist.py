@@ -297,3 +297,12 @@ def test_a_stiffness_command_maps_to_the_pressure_sum_that_gives_it_at_rest():
     # at theta = 0 by hand: 2 r^2 (2 a10 z_n p_bar + K) = S
     p_bar = (0.2 / (2 * J.r**2) - P.K) / (2 * P.a10 * J.z_n)
     assert sigma[1] == pytest.approx(2 * (P.p0 + p_bar), rel=1e-12)
+
+
+def test_stiffness_output_tracks_the_step_and_holds_s():
+    trace = simulate([spec_runs()["step"]], AntagonistFlatness(output="stiffness"), P, J, output="stiffness")
+    fig = figures(trace, 0, P)
+    assert fig["rms"] <= 0.05 and fig["max"] <= 0.15
+    s0 = 2 * J.r**2 * (2 * P.a10 * J.z_n * 0.8 * BAR + P.K)  # S at the start, by hand
+    np.testing.assert_allclose(trace.y2_ref[:, 0], s0, rtol=1e-12)
+    assert fig["y2_err"] < 0.1  # percent
