@@ -144,8 +144,56 @@ def statics(params: PMAParams, joint: ant.AntagonistParams) -> None:
         outside = 100 * np.mean((need > hi) | (need < lo))
         print(f"step in {d:.2f} s: needs {need.min():.3f} .. {need.max():.3f} N m; "
               f"outside the authority at 0.8 bar g in {outside:.1f} % of the run")
+    feasibility_map(params, joint)
     e = ant.standing_error(0.8, 0.3 * joint.m, params, joint)
     print(f"standing error (J23), +30 % link mass at 0.8 rad, model theta'': {1e3 * e:.1f} mrad")
+
+
+def _row_normalised_cond(d: tuple) -> np.ndarray:
+    """Condition numbers of 2x2 matrices (d11, d12, d21, d22) with each row scaled to unit norm."""
+    m = np.moveaxis(np.array(np.broadcast_arrays(*d), dtype=float), 0, -1).reshape(-1, 2, 2)
+    m = m / np.linalg.norm(m, axis=2, keepdims=True)
+    return np.linalg.cond(m)
+
+
+def _grid(step: float) -> tuple[np.ndarray, np.ndarray]:
+    thetas = np.round(np.arange(-1.2, 1.2001, step), 10) + 0.0  # + 0.0: no -0.0
+    return np.meshgrid(thetas, np.round(np.arange(0.2, 2.0001, step), 10))
+
+
+def _static(th: np.ndarray, pb: np.ndarray, params: PMAParams, joint: ant.AntagonistParams) -> tuple:
+    """Static pressures (J16) at rest, and whether one is below p0 or above ps."""
+    p1, p2 = ant.flat_pressures(th, 0.0 * th, 0.0 * th, 2 * (params.p0 + pb * 1e5), params, joint)
+    return p1, p2, (p1 < params.p0) | (p2 < params.p0), (p1 > params.ps) | (p2 > params.ps)
+
+
+def feasibility_map(params: PMAParams, joint: ant.AntagonistParams) -> None:
+    """Where the static pressures (J16) lie in [p0, ps] over theta and p_bar ('.'; L: one below p0,
+    H: one above ps), and the row-normalised cond(D_u) over the feasible points with each valve
+    on its weaker side (the smaller |gain| of charging and venting)."""
+    th, pb = _grid(0.2)
+    _, _, low, high = _static(th, pb, params, joint)
+    print("static feasibility, p_bar [bar g] down, theta [rad] across:")
+    print("           " + "".join(f"{t:6.1f}" for t in th[0]))
+    for j in range(th.shape[0]):
+        cells = ["L" if low[j, i] else "H" if high[j, i] else "." for i in range(th.shape[1])]
+        print(f"  {pb[j, 0]:3.1f} bar  " + "".join(f"{c:>6}" for c in cells))
+    for step in (0.2, 0.1, 0.05):
+        th, pb = _grid(step)
+        p1, p2, low, high = _static(th, pb, params, joint)
+        ok = ~low & ~high
+        cells = []
+        for valve in ("thesis", "physical"):
+            gain_in, gain_out = ((np.abs(ant.valve_gain(side, p, params, valve)) for p in (p1, p2))
+                                 for side in (1.0, -1.0))
+            sides = tuple(np.where(gi <= go, 1.0, -1.0) for gi, go in zip(gain_in, gain_out, strict=True))
+            d_u = ant.voltage_decoupling_matrix(th, p1, p2, sides, params, joint, valve)
+            cond = _row_normalised_cond(d_u).reshape(th.shape)
+            at = (np.abs(th - 0.8) < 1e-9) & (np.abs(pb - 0.4) < 1e-9)
+            cells.append(f"{valve} {cond[ok].min():.1f} .. {cond[ok].max():.1f} "
+                         f"(0.8 rad, 0.4 bar g: {cond[at].max():.1f})")
+        print(f"cond(D_u), weaker valve sides, feasible points of a {step:g} rad x {step:g} bar grid: "
+              + "; ".join(cells))
 
 
 def main() -> None:

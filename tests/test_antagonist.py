@@ -306,3 +306,20 @@ def test_stiffness_output_tracks_the_step_and_holds_s():
     s0 = 2 * J.r**2 * (2 * P.a10 * J.z_n * 0.8 * BAR + P.K)  # S at the start, by hand
     np.testing.assert_allclose(trace.y2_ref[:, 0], s0, rtol=1e-12)
     assert fig["y2_err"] < 0.1  # percent
+
+
+def test_valve_gains_and_the_voltage_matrix_by_hand():
+    p = 1.5e5  # charging: p/ps = 0.49 is choked; venting: p0/p = 0.68 is subsonic
+    eta, rt = P.eta, P.R * P.T
+    assert p / P.ps < (2 / (eta + 1)) ** (eta / (eta - 1)) < P.p0 / p
+    g_in = P.c * P.ps * math.sqrt(eta / rt * (2 / (eta + 1)) ** ((eta + 1) / (eta - 1)))
+    r = P.p0 / p
+    g_out = P.c * p * math.sqrt(2 * eta / (rt * (eta - 1)) * (r ** (2 / eta) - r ** ((eta + 1) / eta)))
+    assert ant.valve_gain(1.0, p, P) == pytest.approx(g_in, rel=1e-12)
+    assert ant.valve_gain(-1.0, p, P) == pytest.approx(g_out, rel=1e-12)
+    b = p ** (2 / eta) * (P.a2 - P.a3 * p)  # the thesis valve: a1 sqrt(B), the same both ways
+    assert ant.valve_gain(-1.0, p, P, "thesis") == pytest.approx(P.a1 * math.sqrt(b), rel=1e-12)
+    assert ant.valve_gain(1.0, P.ps, P) == 0.0 and ant.valve_gain(-1.0, P.p0, P) == 0.0  # singular there
+    d11, d12, d21, d22 = ant.voltage_decoupling_matrix(0.3, p, p, (1.0, -1.0), P, J)
+    det = ant.decoupling_determinant(0.3, P, J)
+    assert d11 * d22 - d12 * d21 == pytest.approx(det * g_in * g_out, rel=1e-12)

@@ -308,6 +308,28 @@ def decoupling_determinant(theta: Any, params: PMAParams, joint: AntagonistParam
     return d11 * d22 - d12 * d21
 
 
+def valve_gain(direction: Any, p: Any, params: PMAParams, valve: str | Callable = "physical") -> Any:
+    """G = dmdot/du [kg/(s V)] at pressure p on the side ``direction`` (+1 charging, -1 venting) (J10).
+
+    Both valves are linear in |u| on each side of zero, so G = mdot(direction * 1 V, p) / direction:
+    the thesis valve's a1 sqrt(B(p)) (negative above ps); the physical valve's c ps Psi(p/ps) when
+    charging, c p Psi(p0/p) when venting (negative where the gas would flow the other way).
+    """
+    flow = VALVES[valve] if isinstance(valve, str) else valve
+    return flow(direction * 1.0, p, params) / direction
+
+
+def voltage_decoupling_matrix(theta: Any, p1: Any, p2: Any, directions: tuple[Any, Any], params: PMAParams,
+                              joint: AntagonistParams, valve: str | Callable = "physical",
+                              output: str = "sigma") -> tuple[Any, Any, Any, Any]:
+    """D_u = D diag(G1(p1), G2(p2)) (J21) for the valve sides ``directions`` = (+-1, +-1): singular
+    exactly where a valve's gain vanishes (thesis valve at ps; physical valve charging at ps or
+    venting at p0)."""
+    d11, d12, d21, d22 = decoupling_matrix(theta, params, joint, output)
+    g1, g2 = valve_gain(directions[0], p1, params, valve), valve_gain(directions[1], p2, params, valve)
+    return d11 * g1, d12 * g2, d21 * g1, d22 * g2
+
+
 # --- the flat parametrisation, torque authority, standing error (J16, J22, J23) ------------------
 
 
