@@ -4,8 +4,9 @@ of an independent prototype (docs/model.md 11.6).
 Runs (each starting on its reference with the pressures of the flat parametrisation, 1 ms, exact
 state): step 0 -> 0.8 rad, 0.5 Hz sine, co-contraction step at 0.5 rad, +30 % link mass and
 inertia at 0.8 rad (the controller keeps the nominal values; model and measured theta''), the
-0.25 / 0.15 / 0.10 s steps of the limit scan with and without the angle-first rule, and the step
-with Karnopp friction on the joint. Output (a) is the pressure sum, (b) the stiffness S.
+0.25 / 0.15 / 0.10 s steps of the limit scan with and without the angle-first rule, its sines
+(1, 2, 3 Hz; 0.5 Hz at 0.2 and 1.6 bar g) and the step with Karnopp friction on the joint.
+Output (a) is the pressure sum, (b) the stiffness S.
 Errors in mrad over each run's window; pressures in bar gauge, voltages in V over the whole run.
 Run: ``python benchmarks/antagonist_spec.py [--valve physical|thesis]`` (about a minute or two).
 """
@@ -20,6 +21,8 @@ import numpy as np
 from baselines.antagonist import AntagonistFlatness
 from pma_gym.model import antagonist as ant
 from pma_gym.model.antagonist_runs import Run, figures, simulate, spec_runs, step_run
+from pma_gym.model.muscle import pressure_rate
+from pma_gym.model.valve import VALVES
 from pma_gym.params import PMAParams
 
 # the prototype's figures: rms / max [mrad], p1, p2 [bar g], u1, u2 [V], saturated steps, other
@@ -43,6 +46,11 @@ PROTOTYPE = {
     ("step 0.25 s", "a"): "max 0.53 (thesis 0.46) | | | | -2.3 | 0 % |",
     ("step 0.15 s, no rule", "a"): "max 145 (thesis 17.6) | | | | | 5.5 % (thesis 1.3 %) | needs 0.55 N m",
     ("step 0.10 s, no rule", "a"): "max 472 (thesis 257) | | | | | 5.7 % (thesis 5.6 %) |",
+    ("sine 1 Hz", "a"): "max 0.14 | | | | | 0 % | pendulum resonance near 1.4 Hz",
+    ("sine 2 Hz", "a"): "max 0.26 | | | | | 0 % |",
+    ("sine 3 Hz", "a"): "max 0.22 | | | | | 0 % |",
+    ("sine at 0.2 bar", "a"): "max 0.19 | p min 0.00 | | u down to -3.7 | | 0 % |",
+    ("sine at 1.6 bar, no rule", "a"): "max 6.4 | up to 2.06 | | | | 18.8 % |",
     ("step + Karnopp, model", "a"): "0.22 / 0.97 | as step | | | | none | 77 % of steps stuck",
     ("step + Karnopp, measured", "a"): "0.046 / 0.22 | as step | | | | none |",
 }
@@ -63,6 +71,9 @@ def batch(output: str) -> tuple[list[Run], np.ndarray, np.ndarray]:
             rows.append((step_run(d, f"step {d:.2f} s"), True, True))
             if d < 0.2:
                 rows.append((step_run(d, f"step {d:.2f} s, no rule"), True, False))
+        sines = ("sine 1 Hz", "sine 2 Hz", "sine 3 Hz", "sine at 0.2 bar", "sine at 1.6 bar")
+        rows += [(runs[name], True, True) for name in sines]
+        rows.append((_named(runs["sine at 1.6 bar"], "sine at 1.6 bar, no rule"), True, False))
     return [r for r, _, _ in rows], np.array([m for _, m, _ in rows]), np.array([p for _, _, p in rows])
 
 
@@ -145,6 +156,14 @@ def statics(params: PMAParams, joint: ant.AntagonistParams) -> None:
         print(f"step in {d:.2f} s: needs {need.min():.3f} .. {need.max():.3f} N m; "
               f"outside the authority at 0.8 bar g in {outside:.1f} % of the run")
     feasibility_map(params, joint)
+    cells = []
+    for g in (0.02, 0.2, 2.0):  # |p'| at z_n, at rest, 5 V: how fast each valve moves a muscle
+        p = params.p0 + g * 1e5
+        rate = [abs(pressure_rate(p, joint.z_n, 0.0, VALVES[v](u, p, params), params)) / 1e5
+                for v, u in (("physical", -5.0), ("physical", 5.0), ("thesis", 5.0))]
+        cells.append(f"{g:g} bar g: " + " / ".join(f"{r:.1f}" for r in rate))
+    print("pressure rate at z_n, 5 V [bar/s], physical venting / physical charging / thesis: "
+          + "; ".join(cells))
     e = ant.standing_error(0.8, 0.3 * joint.m, params, joint)
     print(f"standing error (J23), +30 % link mass at 0.8 rad, model theta'': {1e3 * e:.1f} mrad")
 
@@ -184,9 +203,11 @@ def feasibility_map(params: PMAParams, joint: ant.AntagonistParams) -> None:
         ok = ~low & ~high
         cells = []
         for valve in ("thesis", "physical"):
-            gain_in, gain_out = ((np.abs(ant.valve_gain(side, p, params, valve)) for p in (p1, p2))
-                                 for side in (1.0, -1.0))
-            sides = tuple(np.where(gi <= go, 1.0, -1.0) for gi, go in zip(gain_in, gain_out, strict=True))
+            def weaker(p: np.ndarray, v: str = valve) -> np.ndarray:  # +1 where charging is the weaker side
+                gain_in, gain_out = (np.abs(ant.valve_gain(side, p, params, v)) for side in (1.0, -1.0))
+                return np.where(gain_in <= gain_out, 1.0, -1.0)
+
+            sides = (weaker(p1), weaker(p2))
             d_u = ant.voltage_decoupling_matrix(th, p1, p2, sides, params, joint, valve)
             cond = _row_normalised_cond(d_u).reshape(th.shape)
             at = (np.abs(th - 0.8) < 1e-9) & (np.abs(pb - 0.4) < 1e-9)

@@ -4,6 +4,7 @@ independent prototype (docs/model.md 11.6)."""
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -205,14 +206,15 @@ def test_closed_valves_return_to_the_equilibrium_or_settle_at_a_new_one():
 @pytest.fixture(scope="module")
 def spec_batch():
     """One batch: step, sine, cocon, mass (measured theta''), mass (model theta''), the 0.15 s step
-    with and without the angle-first rule. The controller holds the nominal parameters, which are
-    the plant's in every run but the mass runs: there it is the oracle."""
+    and the 0.5 Hz sine at 1.6 bar g, each with and without the angle-first rule (sines 3 s long).
+    The controller holds the nominal parameters, which are the plant's in every run but the mass
+    runs: elsewhere it is the oracle."""
     runs = spec_runs()
-    sine = runs["sine"]
-    batch = [runs["step"], type(sine)(**{**sine.__dict__, "duration": 3.0}), runs["cocon"], runs["mass"],
-             runs["mass"], runs["step 0.15 s"], runs["step 0.15 s"]]
-    measured = np.array([True, True, True, True, False, True, True])
-    rule = np.array([True] * 6 + [False])
+    sine, high = (dataclasses.replace(runs[k], duration=3.0) for k in ("sine", "sine at 1.6 bar"))
+    batch = [runs["step"], sine, runs["cocon"], runs["mass"], runs["mass"], runs["step 0.15 s"],
+             runs["step 0.15 s"], high, high]
+    measured = np.array([True, True, True, True, False, True, True, True, True])
+    rule = np.array([True, True, True, True, True, True, False, True, False])
     ctrl = AntagonistFlatness(P, J, "nominal", acceleration=measured, priority=rule)
     trace = simulate(batch, ctrl, P, J)
     return trace, [figures(trace, i, P) for i in range(len(batch))]
@@ -250,9 +252,15 @@ def test_heavier_link_model_acceleration_leaves_the_standing_error(spec_batch):
 def test_angle_first_rule_beats_no_rule_beyond_the_torque_authority(spec_batch):
     _, fig = spec_batch
     assert fig[5]["sat"] > 0  # the fast step does saturate a valve
-    # the peak error, the limit scan's figure; the rule wins little (about 1 %): the limit is the
-    # box [p0, ps] of both pressures, which no allocation between the valves can widen
+    # the peak error, the limit scan's figure; the rule wins little (about 1 %): both valves
+    # saturate at once most of the time, and the box [p0, ps] of both pressures binds
     assert fig[5]["max"] < fig[6]["max"]
+
+
+def test_angle_first_rule_beats_no_rule_at_the_supply_pressure_edge(spec_batch):
+    _, fig = spec_batch  # at 1.6 bar g the stretched muscle is pushed to ps: one valve saturates
+    assert fig[7]["sat"] > 5 and fig[8]["sat"] > 5
+    assert fig[7]["max"] < 0.8 * fig[8]["max"] and fig[7]["rms"] < 0.8 * fig[8]["rms"]
 
 
 def test_one_plant_call_is_the_batch_call_on_scalars():

@@ -46,18 +46,27 @@ def step_run(duration_s: float = 0.5, name: str = "step", total: float = 2.0) ->
     return Run(name, total, SmoothStep(0.0, 0.8, 0.25, duration_s), Constant(0.8 * BAR))
 
 
+def sine_run(frequency: float = 0.5, p_bar: float = 0.8, name: str = "sine") -> Run:
+    """theta_d = -0.5 cos(2 pi f t) at p_bar [bar g] held, 5 s, figures from 1 s."""
+    return Run(name, 5.0, Sinusoid(0.0, 0.5, 2 * math.pi * frequency, -math.pi / 2), Constant(p_bar * BAR),
+               window=1.0)
+
+
 def spec_runs() -> dict[str, Run]:
-    """The four reference runs and the limit-scan steps (docs/model.md 11.6)."""
+    """The four reference runs and the limit scan's steps and sines (docs/model.md 11.6)."""
     cocon = Sum((Constant(0.4 * BAR), SmoothStep(0.0, 1.0 * BAR, 0.5, 0.3),
                  SmoothStep(0.0, -1.0 * BAR, 2.0, 0.3)))
     return {
         "step": step_run(),
-        "sine": Run("sine", 5.0, Sinusoid(0.0, 0.5, math.pi, -math.pi / 2), Constant(0.8 * BAR), window=1.0),
+        "sine": sine_run(),
         "cocon": Run("cocon", 3.0, Constant(0.5), cocon),
         "mass": Run("mass", 3.0, Constant(0.8), Constant(0.8 * BAR), window=1.5, mass_time=0.5,
                     mass_factor=1.3),
         "step 0.25 s": step_run(0.25, "step 0.25 s"),
         "step 0.15 s": step_run(0.15, "step 0.15 s"),
+        "step 0.10 s": step_run(0.10, "step 0.10 s"),
+        **{f"sine {f} Hz": sine_run(f, name=f"sine {f} Hz") for f in (1, 2, 3)},
+        **{f"sine at {pb} bar": sine_run(0.5, pb, f"sine at {pb} bar") for pb in (0.2, 1.6)},
     }
 
 
