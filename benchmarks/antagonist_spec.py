@@ -8,7 +8,7 @@ inertia at 0.8 rad (the controller keeps the nominal values; model and measured 
 (1, 2, 3 Hz; 0.5 Hz at 0.2 and 1.6 bar g) and the step with Karnopp friction on the joint.
 Output (a) is the pressure sum, (b) the stiffness S.
 Errors in mrad over each run's window; pressures in bar gauge, voltages in V over the whole run.
-Run: ``python benchmarks/antagonist_spec.py [--valve physical|thesis]`` (about a minute or two).
+Run: ``python benchmarks/antagonist_spec.py [--valve physical|thesis]`` (a few minutes).
 """
 
 from __future__ import annotations

@@ -177,7 +177,7 @@ def gas_spring_stiffness(theta: Any, p1: Any, p2: Any, params: PMAParams, joint:
 
 def closed_valve_stiffness(theta: Any, p1: Any, p2: Any, params: PMAParams, joint: AntagonistParams) -> Any:
     """-dtau/dtheta with both valves closed (each muscle's gas p V^chi = const): S plus the gas
-    spring, N m/rad; the bracket of f1 in (J12) divided by r^2 omega times r^2."""
+    spring, N m/rad; times omega it is the bracket of f1 in (J12)."""
     material = pressure_stiffness(theta, p1, p2, params, joint)
     return material + gas_spring_stiffness(theta, p1, p2, params, joint)
 
