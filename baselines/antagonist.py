@@ -58,18 +58,20 @@ def required_mass_flows(nu1: Any, nu2: Any, theta: Any, omega: Any, theta_dd: An
     return solve_mass_flows(nu1, nu2, f, ant.decoupling_matrix(theta, params, joint, output))
 
 
-def angle_first(u1: Any, u2: Any, sat1: Any, sat2: Any, nu1: Any, f1: Any, d11: Any, d12: Any,
-                p1: Any, p2: Any, params: PMAParams, valve: str, u_max: float) -> tuple[Any, Any]:
+def angle_first(u: np.ndarray, sat: np.ndarray, nu1: Any, f1: Any, d11: Any, d12: Any, p: np.ndarray,
+                params: PMAParams, valve: str, u_max: float) -> tuple[Any, Any]:
     """The angle-first rule under saturation (docs/model.md 11.4): where exactly one valve cannot
     deliver its flow, that valve gives what it can (its clipped voltage's flow) and the other valve
-    alone solves the angle row d11 w1 + d12 w2 = nu1 - f1; elsewhere (u1, u2) are kept."""
-    flow = VALVES[valve]
-    w2_for_1 = (nu1 - f1 - d11 * flow(u1, p1, params)) / d12  # valve 1 saturated: valve 2 serves theta
-    w1_for_2 = (nu1 - f1 - d12 * flow(u2, p2, params)) / d11
-    u2_alt = voltage_for_mass_flow(w2_for_1, p2, params, valve, u_max)
-    u1_alt = voltage_for_mass_flow(w1_for_2, p1, params, valve, u_max)
-    only1, only2 = sat1 & ~sat2, sat2 & ~sat1
-    return np.where(only2, u1_alt, u1), np.where(only1, u2_alt, u2)
+    alone solves the angle row d11 w1 + d12 w2 = nu1 - f1; elsewhere the voltages are kept.
+
+    ``u``, ``sat``, ``p``: both valves' clipped voltages, saturation flags and pressures stacked
+    on a leading axis of 2 (one valve call serves both muscles)."""
+    given = VALVES[valve](u, p, params)  # what each valve delivers at its clipped voltage
+    rest = nu1 - f1
+    other = np.stack([(rest - d12 * given[1]) / d11, (rest - d11 * given[0]) / d12])  # the other serves theta
+    alt = voltage_for_mass_flow(other, p, params, valve, u_max)
+    only = sat & ~sat[::-1]  # only[0]: valve 1 alone saturated
+    return np.where(only[1], alt[0], u[0]), np.where(only[0], alt[1], u[1])
 
 
 def _saturated(w: Any, p: Any, params: PMAParams, valve: str, u_max: float) -> tuple[Any, Any]:
@@ -104,11 +106,13 @@ def antagonist_voltages(theta: Any, omega: Any, p1: Any, p2: Any, theta_ref: tup
     f = ant.drift(theta, omega, theta_dd, p1, p2, params, joint, output)
     d = ant.decoupling_matrix(theta, params, joint, output)
     w1, w2 = solve_mass_flows(nu1, nu2, f, d)
-    u1, sat1 = _saturated(w1, p1, params, valve, u_max)
-    u2, sat2 = _saturated(w2, p2, params, valve, u_max)
-    v1, v2 = angle_first(u1, u2, sat1, sat2, nu1, f[0], d[0], d[1], p1, p2, params, valve, u_max)
+    shape = np.broadcast(w1, w2, p1, p2).shape  # both valves stacked: one valve call serves both
+    p = np.stack([np.broadcast_to(p1, shape), np.broadcast_to(p2, shape)])
+    u, sat = _saturated(np.stack([np.broadcast_to(w1, shape), np.broadcast_to(w2, shape)]), p, params, valve,
+                        u_max)
+    v1, v2 = angle_first(u, sat, nu1, f[0], d[0], d[1], p, params, valve, u_max)
     keep = np.asarray(priority, dtype=bool)
-    return np.where(keep, v1, u1), np.where(keep, v2, u2)
+    return np.where(keep, v1, u[0]), np.where(keep, v2, u[1])
 
 
 def _choice(name: str, value: Any, allowed: tuple) -> Any:

@@ -227,14 +227,16 @@ def step(theta: Any, omega: Any, p1: Any, p2: Any, u1: Any, u2: Any, params: PMA
     """
     flow = VALVES[valve] if isinstance(valve, str) else valve
     h = dt / substeps
+    shape = np.broadcast(theta, omega, p1, p2, u1, u2).shape
+    u = np.stack([np.broadcast_to(u1, shape), np.broadcast_to(u2, shape)])  # both valves in one call
     for _ in range(substeps):
         stuck = joint_stuck(theta, omega, p1, p2, params, joint, friction)
         omega = np.where(stuck, 0.0, omega)
 
         def f(y: tuple, s: Any = stuck) -> tuple:
             th, om, q1, q2 = y
-            w1, w2 = flow(u1, q1, params), flow(u2, q2, params)
-            return state_derivative(th, om, q1, q2, w1, w2, params, joint, s)
+            w = flow(u, np.stack([np.broadcast_to(q1, shape), np.broadcast_to(q2, shape)]), params)
+            return state_derivative(th, om, q1, q2, w[0], w[1], params, joint, s)
 
         theta, omega, p1, p2 = rk4_step(f, (theta, omega, p1, p2), h)
     return theta, omega, p1, p2
