@@ -70,10 +70,6 @@ def spec_runs() -> dict[str, Run]:
     }
 
 
-def _stack(values: list) -> np.ndarray:
-    return np.array([np.asarray(v, dtype=float) for v in values])
-
-
 @dataclass
 class Trace:
     """The recorded batch: arrays of shape (steps + 1, runs) (voltages: (steps, runs))."""
