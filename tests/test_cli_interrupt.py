@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import os
 import random
+import re
 import signal
 import subprocess
 import sys
@@ -79,3 +80,37 @@ def test_ctrl_c_inside_compiled_calls_gives_the_one_line():
     assert "caught SystemError" in caught  # the premise: some interrupts landed in compiled code
     lines = err.strip().splitlines()
     assert lines == [LINE] * n, err[-2000:]
+
+
+STARTER = """
+import sys
+from pma_gym_cli import main
+sys.argv = ["pma-gym", "reproduce", "--help"]
+sys.stderr.write("ready\\n")
+sys.stderr.flush()
+sys.exit(main())
+"""
+
+
+def test_ctrl_c_while_the_package_imports_gives_one_line():
+    """The entry point catches an interrupt that lands in the package's own imports (gymnasium,
+    numba, numpy: a second or so), which no handler inside the package could."""
+    rng = random.Random(0)
+    during = 0
+    for _ in range(8):
+        proc = subprocess.Popen([sys.executable, "-c", STARTER], cwd=ROOT, stdout=subprocess.PIPE,
+                                stderr=subprocess.PIPE, text=True)
+        assert proc.stderr.readline() == "ready\n"
+        time.sleep(rng.uniform(0.0, 0.3))
+        proc.send_signal(signal.SIGINT)
+        out, err = proc.communicate(timeout=120)
+        assert "Traceback" not in err, err
+        if proc.returncode == 130:
+            lines = err.strip().splitlines()
+            one = (r"pma-gym: interrupted while starting; nothing was written|"
+                   r"pma-gym( reproduce)?: interrupted; an unfinished output folder is not kept")
+            assert len(lines) == 1 and re.fullmatch(one, lines[0]), err
+            during += "while starting" in err
+        else:
+            assert proc.returncode == 0 and "usage: pma-gym reproduce" in out
+    assert during > 0  # the premise: some interrupts landed in the imports

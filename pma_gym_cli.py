@@ -1,0 +1,36 @@
+"""The ``pma-gym`` entry point, outside the package: a Ctrl-C while the package is still being
+imported (gymnasium, numba, numpy) gives the command's one line too, not a traceback.
+
+It imports nothing before its ``try``, so that no import of the package can escape it.
+"""
+
+from __future__ import annotations
+
+import sys
+
+
+def _is_interrupt(exc: BaseException | None) -> bool:
+    """Whether a KeyboardInterrupt is ``exc`` or stands in its chain of causes (an import that
+    Ctrl-C broke may come out as an ImportError or SystemError with the interrupt as its cause)."""
+    seen: set[int] = set()
+    while exc is not None and id(exc) not in seen:
+        if isinstance(exc, KeyboardInterrupt):
+            return True
+        seen.add(id(exc))
+        exc = exc.__cause__ or exc.__context__
+    return False
+
+
+def main() -> int:
+    try:
+        from pma_gym.apps.cli import main as run
+    except BaseException as exc:
+        if not _is_interrupt(exc):
+            raise
+        print("pma-gym: interrupted while starting; nothing was written", file=sys.stderr)
+        return 130
+    return run()
+
+
+if __name__ == "__main__":
+    sys.exit(main())
