@@ -8,7 +8,6 @@ a batch of plants.
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from dataclasses import dataclass
 from typing import Any
@@ -194,7 +193,7 @@ def random_smooth(
         parts.append(SmoothStep(0.0, new - level, t0=t, duration=ramp))
         level, t = new, t + ramp
     if amp > 0:
-        # drawn as uniform(2 f_lo, 2 f_hi) * pi: the same numbers as before these ranges were settings
+        # the angular frequency drawn as uniform(2 f_lo, 2 f_hi) * pi, i.e. f uniform in [f_lo, f_hi] Hz
         omega = float(rng.uniform(2 * sine_frequency[0], 2 * sine_frequency[1])) * math.pi
         parts.append(Sinusoid(0.0, amp, omega, float(rng.uniform(0, 2 * math.pi))))
     return _Clamped(Sum(tuple(parts)), low, high) if len(parts) > 1 else parts[0]
@@ -213,25 +212,3 @@ class _Clamped(Reference):
 
     def bounds(self) -> tuple[float, float]:
         return self.low, self.high
-
-
-REFERENCES: dict[str, type[Reference]] = {
-    "constant": Constant,
-    "sinusoid": Sinusoid,
-    "smooth_step": SmoothStep,
-}
-
-
-def make_reference(name: str, **kwargs: Any) -> Reference:
-    """Build a reference by name (``constant``, ``sinusoid``, ``smooth_step``)."""
-    if name not in REFERENCES:
-        raise ValueError(f"unknown reference {name!r}; valid names are {sorted(REFERENCES)}")
-    cls = REFERENCES[name]
-    allowed = [f.name for f in dataclasses.fields(cls)]
-    unknown = sorted(set(kwargs) - set(allowed))
-    if unknown:
-        raise ValueError(f"reference {name!r} has no argument(s) {unknown}; valid are {allowed}")
-    try:
-        return cls(**kwargs)
-    except TypeError as exc:  # a required argument is missing
-        raise ValueError(f"reference {name!r}: {exc}; arguments are {allowed}") from None

@@ -22,7 +22,7 @@ def _power_loop(x, a, out):  # the loop shape of the kernels: one call per eleme
 @numba.njit(error_model="numpy")
 def _log_exp_sqrt(x, lo, ex, sq):
     for i in range(x.shape[0]):
-        lo[i] = fast_math.log_positive(x[i])
+        lo[i] = fast_math.log_two_part(x[i])[0]  # the rounded sum of the two parts
         ex[i] = fast_math.exp_in_range(math.log(x[i]))
         sq[i] = fast_math.sqrt(x[i])
 

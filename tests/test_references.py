@@ -1,9 +1,37 @@
 """References: three derivatives against finite differences; smoothness; bounds."""
 
+import dataclasses
+import re
+from typing import Any
+
 import numpy as np
 import pytest
 
-from pma_gym.references import Constant, Sinusoid, SmoothStep, make_reference, random_smooth
+from pma_gym.references import Constant, Reference, Sinusoid, SmoothStep, random_smooth
+
+REFERENCES: dict[str, type[Reference]] = {
+    "constant": Constant, "sinusoid": Sinusoid, "smooth_step": SmoothStep,
+}
+
+
+def make_reference(name: str, **kwargs: Any) -> Reference:
+    """A reference by name and keyword arguments, each misuse a ValueError naming what is allowed."""
+    if name not in REFERENCES:
+        raise ValueError(f"unknown reference {name!r}; valid names are {sorted(REFERENCES)}")
+    cls = REFERENCES[name]
+    allowed = [f.name for f in dataclasses.fields(cls)]
+    unknown = sorted(set(kwargs) - set(allowed))
+    if unknown:
+        raise ValueError(f"reference {name!r} has no argument(s) {unknown}; valid are {allowed}")
+    try:
+        return cls(**kwargs)
+    except TypeError as exc:  # a required argument is missing
+        raise ValueError(f"reference {name!r}: {exc}; arguments are {allowed}") from None
+
+
+def raises(*fragments: str):
+    """pytest.raises(ValueError) whose message contains every fragment (literally)."""
+    return pytest.raises(ValueError, match="(?s)" + "".join(f"(?=.*{re.escape(f)})" for f in fragments))
 
 
 def finite_differences(ref, t, h=1e-3):
@@ -100,3 +128,18 @@ def test_random_smooth_bad_sine_ranges(kw, bad):
     name = next(iter(kw))
     with pytest.raises(ValueError, match=rf"random_smooth.{name} = .*{bad}.*not allowed"):
         random_smooth(np.random.default_rng(0), 0.8, 1.3, 9.0, **kw)
+
+
+def test_make_reference_unknown_name():
+    with raises("unknown reference", "'ramp'", "'constant'", "'sinusoid'", "'smooth_step'"):
+        make_reference("ramp", value=1.0)
+
+
+def test_make_reference_unknown_argument():
+    with raises("'sinusoid'", "['frequency']", "'offset'", "'amplitude'", "'omega'"):
+        make_reference("sinusoid", offset=0.06, amplitude=0.004, frequency=1.0)
+
+
+def test_make_reference_missing_argument():
+    with raises("'sinusoid'", "amplitude"):
+        make_reference("sinusoid", offset=0.06)

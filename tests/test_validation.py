@@ -16,7 +16,7 @@ from pma_gym.envs import PMAJointEnv, PMALengthEnv
 from pma_gym.envs.vector import PMAVectorEnv
 from pma_gym.model.plant import Plant
 from pma_gym.params import PMAParams
-from pma_gym.references import Constant, Sinusoid, SmoothStep, make_reference, random_smooth
+from pma_gym.references import Constant, Sinusoid, SmoothStep, random_smooth
 from pma_gym.scenarios import ParamStep, RandomScenario, Scenario, get_scenario
 from pma_gym.validation import steps_per_period
 
@@ -153,21 +153,6 @@ def test_random_smooth_duration_not_positive():
 def test_random_smooth_negative_changes():
     with raises("random_smooth.n_changes", "-1", "integer >= 0"):
         random_smooth(np.random.default_rng(0), 0.06, 0.07, 9.0, n_changes=-1)
-
-
-def test_make_reference_unknown_name():
-    with raises("unknown reference", "'ramp'", "'constant'", "'sinusoid'", "'smooth_step'"):
-        make_reference("ramp", value=1.0)
-
-
-def test_make_reference_unknown_argument():
-    with raises("'sinusoid'", "['frequency']", "'offset'", "'amplitude'", "'omega'"):
-        make_reference("sinusoid", offset=0.06, amplitude=0.004, frequency=1.0)
-
-
-def test_make_reference_missing_argument():
-    with raises("'sinusoid'", "amplitude"):
-        make_reference("sinusoid", offset=0.06)
 
 
 # ---------------------------------------------------------------- ParamStep / Scenario

@@ -6,7 +6,7 @@ per control period and its correction is held in between. ``ResidualRule`` says 
 a in [-1, 1] sets the correction, and is the one rule used in training (``train.residual_vec``,
 ``train.wrappers.ResidualWrapper`` on single envs) and at benchmark time (``train.agent``):
 
-* ``rate`` absent (the first design): the action is the correction, c = scale * a; with a
+* ``rate`` absent: the action is the correction, c = scale * a; with a
   ``band`` [V] the held correction moves to scale * a only where that differs from it by more than
   the band (hysteresis), so small wanderings of the policy's output leave U alone;
 * ``rate`` [V/s] given: the action moves the correction, c <- clip(c + rate * period * d(a),

@@ -122,12 +122,6 @@ def log_two_part(x):
 
 
 @_jit
-def log_positive(x):
-    """Natural log of a finite x > 0, subnormals included: the rounded sum of ``log_two_part``."""
-    return log_two_part(x)[0]
-
-
-@_jit
 def power(x, a):
     """x ** a for a float x and a float a: numpy's ``np.power`` inside the kernels.
 
