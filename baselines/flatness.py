@@ -25,7 +25,8 @@ from typing import Any
 
 import numpy as np
 
-from pma_gym.model.load import LOADS, joint_external_force_rate
+from baselines.observer import StateEstimator, model_acceleration
+from pma_gym.model.load import joint_external_force_rate
 from pma_gym.model.muscle import (
     THESIS_LAW,
     ForceLaw,
@@ -33,7 +34,6 @@ from pma_gym.model.muscle import (
     muscle_volume_slope,
     resolve_force_law,
 )
-from pma_gym.model.plant import net_force, slip_acceleration
 from pma_gym.model.valve import physical_valve_voltage, thesis_flow_function
 from pma_gym.params import PMAParams
 from pma_gym.validation import check_positive
@@ -41,8 +41,6 @@ from pma_gym.validation import check_positive
 #: the loads the controller knows, by the plant kind of the envs ("length" -> vertical mass)
 PLANT_LOADS = {"length": "vertical", "joint": "joint", "vertical": "vertical"}
 KNOWLEDGE = ("oracle", "nominal")
-#: the info entries an observer-based controller reads: measured pressure [Pa] and output [m or rad]
-MEASURED_KEYS = ("p_meas", "y_meas")
 ACCELERATION = ("measured", "model")
 
 # smallest |d mdot / dU| (kg/(s V)) and |dV/dz| (m^2) used as divisors: where the valve gain
@@ -179,17 +177,6 @@ def flatness_voltage(
     return voltage_for_mass_flow(mdot, p, params, valve, u_max)
 
 
-def model_acceleration(p: Any, z: Any, zdot: Any, params: PMAParams, load: str = "vertical",
-                       force_law: str | ForceLaw = "thesis") -> Any:
-    """z'' reconstructed from the slip model (F_net - C*z')/ms (thesis 4.27), m/s^2.
-
-    Unlike the plant's own acceleration it is not zero in stick; docs/model.md 2 shows this lets the loop
-    lock in stick with a standing error.
-    """
-    f_muscle = resolve_force_law(force_law).force(p, z, params)
-    return slip_acceleration(net_force(LOADS[load](z, params), f_muscle, z, params), zdot, params)
-
-
 def _choice(name: str, value: Any, allowed: Sequence[str]) -> str:
     if value not in allowed:
         raise ValueError(f"{name} = {value!r} is not allowed; valid values are {list(allowed)}")
@@ -254,8 +241,6 @@ class FlatnessController:
         self._observer_spec = observer
         self._estimator: Any = None
         if observer is not None:
-            from baselines.observer import StateEstimator  # observer imports this module
-
             self._estimator = StateEstimator(observer, plant, self.force_law)
             self._estimator.dt = float(control_period or 1e-3)
         self._cached_dict: dict | None = None

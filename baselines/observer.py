@@ -33,10 +33,24 @@ from typing import Any
 
 import numpy as np
 
-from baselines.flatness import MEASURED_KEYS, model_acceleration
-from pma_gym.model.load import joint_length
+from pma_gym.model.load import LOADS, joint_length
 from pma_gym.model.muscle import ForceLaw, resolve_force_law
+from pma_gym.model.plant import net_force, slip_acceleration
 from pma_gym.params import PMAParams
+
+#: the info entries an observer-based controller reads: measured pressure [Pa] and output [m or rad]
+MEASURED_KEYS = ("p_meas", "y_meas")
+
+
+def model_acceleration(p: Any, z: Any, zdot: Any, params: PMAParams, load: str = "vertical",
+                       force_law: str | ForceLaw = "thesis") -> Any:
+    """z'' reconstructed from the slip model (F_net - C*z')/ms (thesis 4.27), m/s^2.
+
+    Unlike the plant's own acceleration it is not zero in stick; docs/model.md 2 shows this lets the loop
+    lock in stick with a standing error.
+    """
+    f_muscle = resolve_force_law(force_law).force(p, z, params)
+    return slip_acceleration(net_force(LOADS[load](z, params), f_muscle, z, params), zdot, params)
 
 
 def chain_matrix(dt: float) -> np.ndarray:

@@ -13,7 +13,8 @@ import argparse
 
 import numpy as np
 
-from pma_gym.apps.benchmark import PolicySpec, resolve, run_one, scenario_names
+from pma_gym.apps.benchmark import PolicySpec, resolve, scenario_names
+from pma_gym.evaluation import run_one
 from pma_gym.params import PMAParams
 
 

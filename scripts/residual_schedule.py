@@ -17,8 +17,9 @@ import sys
 import numpy as np
 from residual_targets import HOLDS, SCENARIOS, figures, met  # the residual targets, checked once
 
-from pma_gym.apps import baseline_specs
-from pma_gym.apps.benchmark import resolve, run_one
+from baselines import specs as baseline_specs
+from pma_gym.apps.benchmark import resolve
+from pma_gym.evaluation import run_one
 from pma_gym.plants import PLANTS
 from train.residual import NominalVoltages, ResidualRule, nominal_controller
 

@@ -9,7 +9,7 @@ import yaml
 
 import pma_gym  # noqa: F401
 from baselines import PID, FlatnessController
-from pma_gym.apps import baseline_specs
+from baselines import specs as baseline_specs
 from pma_gym.scenarios import THESIS_SCENARIOS
 
 

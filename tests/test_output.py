@@ -12,7 +12,7 @@ from pathlib import Path
 
 import pytest
 
-from pma_gym.apps.output import atomic_output_dir, plural
+from pma_gym.output import atomic_output_dir, plural
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
@@ -95,7 +95,7 @@ def test_unwritable_parent_gives_one_line(tmp_path):
 
 HOLD = """
 import sys, time
-from pma_gym.apps.output import atomic_output_dir
+from pma_gym.output import atomic_output_dir
 with atomic_output_dir(sys.argv[1], "report.md") as tmp:
     print("holding", flush=True)
     sys.stdin.read()

@@ -9,7 +9,7 @@ import sys
 import numpy as np
 import pytest
 
-from pma_gym.apps.paramfile import load_params
+from pma_gym.paramfile import load_params
 from pma_gym.params import PMAParams
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -77,8 +77,8 @@ def test_training_envs_take_the_file_as_their_plant():
 
 
 def test_benchmark_plant_and_nominal_controller_use_the_file():
-    from pma_gym.apps.baseline_specs import build
-    from pma_gym.apps.benchmark import run_one
+    from baselines.specs import build
+    from pma_gym.evaluation import run_one
     from pma_gym.model.statics import equilibrium_pressure
     from pma_gym.scenarios import THESIS_SCENARIOS, nominal_params
 

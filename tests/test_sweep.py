@@ -12,7 +12,7 @@ pytest.importorskip("ray.tune")
 pytest.importorskip("optuna")
 pytest.importorskip("stable_baselines3")
 
-from pma_gym.apps import baseline_specs  # noqa: E402
+from baselines import specs as baseline_specs  # noqa: E402
 from pma_gym.apps.cli import main  # noqa: E402
 from train import sweep  # noqa: E402
 

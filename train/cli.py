@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import argparse
 
+from train.extra import require_train_extra
+
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     from train.config import ALGOS, ENV_IDS
@@ -43,22 +45,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.set_defaults(func=_run)
 
 
-def require_train_extra(what: str = "training") -> None:
-    """A readable error where the ``train`` extra (SB3, torch) is not installed; ``what`` names
-    the task that needs it ("training", "a trained agent")."""
-    import importlib.util
-
-    missing = [m for m in ("stable_baselines3", "torch") if importlib.util.find_spec(m) is None]
-    if missing:
-        raise ModuleNotFoundError(
-            f"{missing} not installed; {what} needs torch and the train extra: on a CPU-only machine "
-            "pip install torch --index-url https://download.pytorch.org/whl/cpu (with a GPU: pip install "
-            "torch), then pip install 'pma-gym[train]'"
-        )
-
-
 def _run(args: argparse.Namespace) -> int:
-    from pma_gym.apps.paramfile import load_params
+    from pma_gym.paramfile import load_params
 
     params = load_params(args.params)  # a bad file fails before torch is needed
     require_train_extra()

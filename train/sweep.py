@@ -176,8 +176,8 @@ def baseline_settings(base: str, config: dict) -> dict:
 
 def evaluate_baseline(base: str, settings: dict, control_period: float | None, episodes: list) -> dict:
     """Mean RMS error (t >= 0.5 s; ``TERMINATED_RMS`` for an early end) over ``episodes``."""
-    from pma_gym.apps.baseline_specs import BaselineConfig, build
-    from pma_gym.apps.benchmark import run_one
+    from baselines.specs import BaselineConfig, build
+    from pma_gym.evaluation import run_one
 
     cfg = BaselineConfig(base, control_period, tuple(settings["poles"]) if "poles" in settings else None,
                          tuple(settings["gains"]) if "gains" in settings else None)
@@ -252,7 +252,7 @@ def run_sweep(
     base_over = merge(hp_from(hp_from_dir, algo) if hp_from_dir else {}, nest(overrides or {}))
     fixed: dict[str, Any] = {"name": name, "folder": str(folder), "seed": (seeds or [0])[0]}
     if kind == "baseline":
-        from pma_gym.apps.baseline_specs import BASES, BaselineConfig
+        from baselines.specs import BASES, BaselineConfig
 
         if baseline not in BASES:
             raise ValueError(f"baseline = {baseline!r} is not allowed; valid values are {list(BASES)}")
@@ -424,7 +424,7 @@ def register(subparsers: Any) -> None:
 def _run(args: Any) -> int:
     import importlib.util
 
-    from train.cli import require_train_extra
+    from train.extra import require_train_extra
 
     missing = [m for m in ("ray", "optuna") if importlib.util.find_spec(m) is None]
     if missing:

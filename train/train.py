@@ -118,9 +118,9 @@ def with_plant_params(hp: dict[str, Any], params: dict[str, float]) -> dict[str,
 
 def run_training(algo: str, env_id: str, out: str | Path, **options: Any) -> Path:
     """Train into ``out`` (``train_into``'s ``options``); ``out`` appears only once training and
-    saving are done, replacing a previous training output there as a whole (``pma_gym.apps.output``).
+    saving are done, replacing a previous training output there as a whole (``pma_gym.output``).
     Returns ``out``."""
-    from pma_gym.apps.output import atomic_output_dir
+    from pma_gym.output import atomic_output_dir
 
     owned = ("model.zip", "best_model.zip", "vecnormalize*", "evaluations.npz", "checkpoints", "tb")
     with atomic_output_dir(out, "config.yml", owned) as tmp:

@@ -34,23 +34,20 @@ from typing import Any
 
 import numpy as np
 
-from pma_gym.apps import baseline_specs
+from baselines import specs as baseline_specs
 from pma_gym.apps import stats as seed_report
 from pma_gym.apps.tables import write_csv
+from pma_gym.evaluation import RMS_FROM, SIM_DT, run_one
 from pma_gym.params import PMAParams
-from pma_gym.plants import PLANTS
 from pma_gym.scenarios import HELD_OUT
 
 BASELINES = ("flatness-oracle", "flatness-nominal", "pid")
-SIM_DT = 1e-3
 #: the leading columns of runs.csv
 RUN_COLUMNS = ("policy", "scenario", "plant", "seed", "control_period")
-#: the fixed-window RMS error starts here [s]: defined for every policy, also one that never settles
-RMS_FROM = 0.5
 THESIS_DEFAULT = tuple(f"thesis-{k}" for k in range(2, 16))
 DEFAULT_SCENARIOS = THESIS_DEFAULT + tuple(HELD_OUT)
 QUICK_SCENARIOS = ("thesis-6", "mismatch-mass-heavy")
-MARKER = "benchmark.md"  # every complete output holds it (apps.output)
+MARKER = "benchmark.md"  # every complete output holds it (pma_gym.output)
 #: what else the benchmark writes (replaced as a whole; other files in --out, e.g. a README, are kept)
 OWNED = ("runs.csv", "summary.csv", "trajectories_*.png", "rms_by_scenario.png")
 #: (key, column title, lower is better) of the Markdown tables, in order
@@ -104,7 +101,7 @@ class PolicySpec:
             self.label, self.plant, self.control_period = cfg.label, None, cfg.control_period or SIM_DT
         else:
             from train.agent import agent_files, load_config
-            from train.cli import require_train_extra
+            from train.extra import require_train_extra
 
             cfg = load_config(spec)  # raises FileNotFoundError naming the folder
             require_train_extra("a trained agent")  # before the first run (the specs are built before any)
@@ -126,33 +123,6 @@ class PolicySpec:
 
             self._agent = AgentPolicy(self.spec, which=self.which, trust_pickle=self.trust_pickle)
         return self._agent
-
-
-def run_one(policy: Any, scenario: Any, seed: int, params: dict | None = None) -> tuple[dict, Any]:
-    """Roll ``policy`` through ``scenario`` on the 1 ms grid; (metrics row, Trajectory).
-
-    ``params``: overrides of Table 4.1 under the scenario's own (the env's ``params``)."""
-    import gymnasium as gym
-
-    import pma_gym  # noqa: F401 - registers the env ids
-    from pma_gym import metrics
-    from pma_gym.rollout import rollout
-
-    kw = {"params": dict(params)} if params else {}
-    env = gym.make(PLANTS[scenario.plant].env_id, scenario=scenario, dt=SIM_DT, **kw)
-    try:
-        traj = rollout(env, policy, seed=seed)
-    finally:
-        env.close()
-    row = metrics.summarize(traj, band=PLANTS[scenario.plant].settling_band, hold=0.1)
-    row["rms_error_from_0.5s"] = metrics.rms(traj.error[traj.t >= RMS_FROM])
-    peaks = [abs(v) for k, v in row.items() if k.startswith("peak_error_")]
-    recs = [v for k, v in row.items() if k.startswith("recovery_time_")]
-    row["max_peak_error"] = max(peaks) if peaks else math.nan
-    row["max_recovery_time"] = (math.nan if any(not np.isfinite(r) for r in recs) else max(recs)) if recs \
-        else math.nan
-    row["terminated"] = float(row["terminated"])
-    return row, traj
 
 
 _WORKER_SPECS: dict[tuple[str, str, bool], PolicySpec] = {}
@@ -223,7 +193,7 @@ def run_benchmark(
                 results.append(_run_task(task))
                 bar.update()
         else:
-            from pma_gym.apps.output import worker_pool
+            from pma_gym.output import worker_pool
 
             with worker_pool(jobs) as pool:
                 for res in pool.map(_run_task, plan):
@@ -492,8 +462,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 def _run(args: argparse.Namespace) -> int:
     import sys
 
-    from pma_gym.apps.output import atomic_output_dir, check_output_dir, plural
-    from pma_gym.apps.paramfile import load_params
+    from pma_gym.output import atomic_output_dir, check_output_dir, plural
+    from pma_gym.paramfile import load_params
 
     params = load_params(args.params)  # before any run
     scenarios = list(QUICK_SCENARIOS) if args.quick else args.scenarios

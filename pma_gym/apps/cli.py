@@ -37,7 +37,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         return int(args.func(args) or 0)
-    except KeyboardInterrupt:  # the output folder, if any, is left as it was (apps.output)
+    except KeyboardInterrupt:  # the output folder, if any, is left as it was (pma_gym.output)
         print(f"pma-gym {args.command}: interrupted; an unfinished output folder is not kept",
               file=sys.stderr)
         return 130

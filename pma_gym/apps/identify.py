@@ -56,8 +56,8 @@ def register(subparsers) -> None:
 
 
 def run_excite(args: argparse.Namespace) -> int:
-    from pma_gym.apps.paramfile import load_params
     from pma_gym.model.sensors import Sensors
+    from pma_gym.paramfile import load_params
     from pma_gym.params import PMAParams
     from pma_gym.sysid.data import write_csv
     from pma_gym.sysid.excitation import excitation, read_sensors, record
@@ -127,7 +127,7 @@ def report_table(res) -> str:
 def run_identify(args: argparse.Namespace) -> int:
     import yaml
 
-    from pma_gym.apps.paramfile import load_params
+    from pma_gym.paramfile import load_params
     from pma_gym.params import PMAParams
     from pma_gym.sysid.data import load_recording
     from pma_gym.sysid.fit import check_names, fit

@@ -126,7 +126,7 @@ def simulate_all(keys: Sequence[str], valve: str, jobs: int, progress: bool = Tr
         else:
             from concurrent.futures import as_completed
 
-            from pma_gym.apps.output import worker_pool
+            from pma_gym.output import worker_pool
 
             with worker_pool(jobs) as pool:
                 futures = {pool.submit(simulate, k, valve): k for k in keys}
@@ -556,11 +556,11 @@ def reproduce(only: Sequence[str] | None = None, out: str | Path = DEFAULT_OUT, 
               command: str | None = None) -> dict[str, Any]:
     """Run the selected experiments and write figures, report and CSV into ``out``.
 
-    ``out`` is replaced as a whole once everything is written (``pma_gym.apps.output``): an
+    ``out`` is replaced as a whole once everything is written (``pma_gym.output``): an
     interrupted run leaves the previous folder as it was. Returns ``{"trajectories",
     "summaries", "claims", "files", "wall_time"}``.
     """
-    from pma_gym.apps.output import atomic_output_dir
+    from pma_gym.output import atomic_output_dir
 
     _check(valve, jobs, dpi)
     experiments = select(only)
@@ -646,7 +646,7 @@ def _command(args: argparse.Namespace, valve: str, out: str) -> str:
 
 
 def _handle(args: argparse.Namespace) -> int:
-    from pma_gym.apps.output import atomic_output_dir, plural
+    from pma_gym.output import atomic_output_dir, plural
 
     valves = ("thesis", "physical") if args.valve == "both" else (args.valve,)
     for valve in valves:
