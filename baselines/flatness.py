@@ -26,7 +26,6 @@ from typing import Any
 import numpy as np
 
 from baselines.observer import StateEstimator, model_acceleration
-from pma_gym.model.load import joint_external_force_rate
 from pma_gym.model.muscle import (
     THESIS_LAW,
     ForceLaw,
@@ -36,10 +35,9 @@ from pma_gym.model.muscle import (
 )
 from pma_gym.model.valve import physical_valve_voltage, thesis_flow_function
 from pma_gym.params import PMAParams
+from pma_gym.plants import PLANTS, plant_of_load
 from pma_gym.validation import check_positive
 
-#: the loads the controller knows, by the plant kind of the envs ("length" -> vertical mass)
-PLANT_LOADS = {"length": "vertical", "joint": "joint", "vertical": "vertical"}
 KNOWLEDGE = ("oracle", "nominal")
 ACCELERATION = ("measured", "model")
 
@@ -104,10 +102,9 @@ def required_mass_flow(
     else:
         gain = law.dforce_dp(p, z, params)
         psi4 = -law.dforce_dz(p, z, params) / ms * zdot - params.K / ms * zdot - params.C / ms * zddot
-    if load == "joint":
-        psi4 = psi4 + joint_external_force_rate(z, zdot, params) / ms
-    elif load != "vertical":
-        raise ValueError(f"load = {load!r}; valid loads are ['joint', 'vertical']")
+    load_rate = plant_of_load(load).load_force_rate  # a ValueError naming the valid loads
+    if load_rate is not None:
+        psi4 = psi4 + load_rate(z, zdot, params) / ms
     psi6 = gain / ms * psi3 + psi4
     gain = np.maximum(gain, _TINY_SLOPE)
     return (psi6 - nu) * ms * vol / (params.a7 * gain)
@@ -226,7 +223,7 @@ class FlatnessController:
         force_law: str | ForceLaw = "thesis",
         observer: Any = None,
     ) -> None:
-        self.plant = _choice("plant", plant, ("length", "joint"))
+        self.plant = _choice("plant", plant, tuple(PLANTS))
         self.gains = gains_from_poles(poles)
         self.poles = tuple(poles)
         self.knowledge = _choice("knowledge", knowledge, KNOWLEDGE)
@@ -249,7 +246,7 @@ class FlatnessController:
 
     @property
     def load(self) -> str:
-        return PLANT_LOADS[self.plant]
+        return PLANTS[self.plant].load
 
     def reset(self, env: Any = None) -> None:
         """Start an episode; with an env, adopt its plant kind, ``u_max`` and valve."""
@@ -261,7 +258,7 @@ class FlatnessController:
         env = getattr(env, "unwrapped", env)
         kind = getattr(env, "plant_kind", None)
         if kind is not None:
-            self.plant = _choice("env.plant_kind", kind, ("length", "joint"))
+            self.plant = _choice("env.plant_kind", kind, tuple(PLANTS))
         if getattr(env, "u_max", None) is not None:
             self.u_max = float(env.u_max)
         valve = getattr(env, "valve", None)

@@ -33,10 +33,11 @@ from typing import Any
 
 import numpy as np
 
-from pma_gym.model.load import LOADS, joint_length
+from pma_gym.model.load import LOADS
 from pma_gym.model.muscle import ForceLaw, resolve_force_law
 from pma_gym.model.plant import net_force, slip_acceleration
 from pma_gym.params import PMAParams
+from pma_gym.plants import plant_kind
 
 #: the info entries an observer-based controller reads: measured pressure [Pa] and output [m or rad]
 MEASURED_KEYS = ("p_meas", "y_meas")
@@ -112,7 +113,7 @@ class Observer:
         self.dt = _positive("Observer.dt", self.dt)
         if isinstance(self.delay, bool) or not isinstance(self.delay, (int, np.integer)) or self.delay < 0:
             raise ValueError(f"Observer.delay = {self.delay!r} is not allowed; it must be an integer >= 0")
-        if self.load not in ("vertical", "joint"):
+        if self.load not in LOADS:
             raise ValueError(f"Observer.load = {self.load!r}; valid loads are ['joint', 'vertical']")
         self.force_law: ForceLaw = resolve_force_law(self.force_law)
         self._a = chain_matrix(self.dt)
@@ -197,10 +198,10 @@ class StateEstimator:
         except KeyError:
             raise ValueError(f"an observer needs the measured values {list(self.MEASURED_KEYS)} in info "
                              "(an env with sensors other than the ideal ones gives them)") from None
-        z = joint_length(y, params) if self.plant == "joint" else y
+        kind = plant_kind(self.plant)
+        z = kind.to_length(y, params)
         if self._observer is None:
-            load = "joint" if self.plant == "joint" else "vertical"
             self._observer = self.spec if isinstance(self.spec, Observer) else get_observer(
-                self.spec, dt=self.dt, delay=self.delay, load=load, force_law=self.force_law)
+                self.spec, dt=self.dt, delay=self.delay, load=kind.load, force_law=self.force_law)
             self._observer.reset(z.shape[0], z)
         return (p, *self._observer.update(z, p, params))

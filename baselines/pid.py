@@ -25,7 +25,6 @@ from typing import Any
 
 import numpy as np
 
-from pma_gym.model.load import LOADS
 from pma_gym.model.muscle import THESIS_LAW, resolve_force_law
 from pma_gym.model.plant import equilibrium_pressure
 from pma_gym.params import PMAParams
@@ -130,7 +129,7 @@ class PID:
         p_ff = 0.0
         if self.feedforward:
             par = self.params
-            f_load = LOADS[PLANTS[self.plant].load](zd, par)
+            f_load = PLANTS[self.plant].load_force(zd, par)
             p_ff = float(equilibrium_pressure(zd, f_load, par, self.force_law))
         p_cmd = p_ff + kp * e + ki * self._integral + kd * edot
         u_raw = kpp * (p_cmd - p)

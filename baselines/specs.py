@@ -23,6 +23,7 @@ import numpy as np
 import yaml
 
 from pma_gym.scenarios import nominal_params
+from pma_gym.validation import hold_count
 
 BASES = ("flatness-oracle", "flatness-nominal", "pid")
 SIM_DT = 1e-3
@@ -44,8 +45,7 @@ class BaselineConfig:
         if self.base not in BASES:
             raise ValueError(f"baseline {self.base!r} is not allowed; valid are {list(BASES)}")
         if self.control_period is not None:
-            hold = self.control_period / SIM_DT
-            if not (np.isfinite(hold) and hold >= 1 and abs(hold - round(hold)) < 1e-9):
+            if hold_count(self.control_period, SIM_DT) is None:
                 raise ValueError(f"control period {self.control_period!r} s of {self.base!r} must be a "
                                  f"positive multiple of the {SIM_DT * 1e3:g} ms env step")
         if self.poles is not None and self.base == "pid":
@@ -98,8 +98,8 @@ class HeldPolicy:
     def reset(self, env: Any = None) -> None:
         self.policy.reset(env)
         dt = float(getattr(getattr(env, "unwrapped", env), "dt", SIM_DT))
-        hold = int(round(self.control_period / dt))
-        if hold < 1 or abs(hold * dt - self.control_period) > 1e-9:
+        hold = hold_count(self.control_period, dt)
+        if hold is None:
             raise ValueError(f"control period {self.control_period:g} s is not a multiple of the env "
                              f"step dt = {dt:g} s")
         self._hold, self._k, self._a = hold, 0, None

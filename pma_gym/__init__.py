@@ -8,13 +8,8 @@ from pma_gym.plants import PLANTS
 __version__ = "0.1.0"
 
 for _kind in PLANTS.values():
-    _entry = f"PMA{_kind.name.capitalize()}"  # PMALengthEnv, PMAJointVectorEnv, ...
     if _kind.env_id not in registry:
-        register(
-            id=_kind.env_id,
-            entry_point=f"pma_gym.envs:{_entry}Env",
-            vector_entry_point=f"pma_gym.envs.vector:{_entry}VectorEnv",
-            disable_env_checker=False,
-        )
+        register(id=_kind.env_id, entry_point=_kind.entry_point, vector_entry_point=_kind.vector_entry_point,
+                 disable_env_checker=False)
 
 __all__ = ["PMAParams", "__version__"]

@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from pma_gym.plants import PlantKind
 
 
 def _has_window_backend(name: str) -> bool:
@@ -16,7 +19,7 @@ def _has_window_backend(name: str) -> bool:
 class Renderer:
     """A small matplotlib scene, drawn off-screen (Agg) or in a window ("human")."""
 
-    def __init__(self, plant_kind: str, mode: str) -> None:
+    def __init__(self, plant_kind: PlantKind, mode: str) -> None:
         import matplotlib
 
         if mode == "rgb_array":
@@ -51,7 +54,7 @@ class Renderer:
         fill = float(np.clip((p - par.p0) / (par.ps - par.p0), 0, 1))
         colour = (0.9, 0.6 - 0.4 * fill, 0.2)
         ref = env.reference(env.t)[0][0]
-        if self.kind == "length":
+        if self.kind.scene == "hanging mass":
             ax.set_xlim(-0.05, 0.05)
             ax.set_ylim(-0.095, 0.005)
             ax.fill_between([-0.03, 0.03], 0, 0.004, color="0.3")

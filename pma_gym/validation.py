@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
@@ -22,13 +23,21 @@ def check_positive(name: str, value: Any, integer: bool = False, allow_none: boo
     return int(value) if integer else float(value)
 
 
-def steps_per_period(name: str, period: Any, dt: float) -> int:
+def hold_count(period: float, dt: float) -> int | None:
     """How many steps of ``dt`` make up ``period`` (a control period held over several env or
-    integration steps). Raises ValueError naming the argument unless ``period`` is a positive
-    whole multiple of ``dt`` (to 1e-9 s)."""
+    integration steps), or None unless ``period`` is a positive whole multiple of ``dt`` (to 1e-9 s)."""
+    steps = period / dt
+    if not math.isfinite(steps):
+        return None
+    hold = int(round(steps))
+    return hold if hold >= 1 and abs(hold * dt - period) <= 1e-9 else None
+
+
+def steps_per_period(name: str, period: Any, dt: float) -> int:
+    """``hold_count(period, dt)``, or a ValueError naming the argument where there is none."""
     period = check_positive(name, period)
-    hold = int(round(period / dt))
-    if hold < 1 or abs(hold * dt - period) > 1e-9:
+    hold = hold_count(period, dt)
+    if hold is None:
         raise ValueError(
             f"{name} = {period!r} s is not allowed; it must be a positive multiple of the {dt:g} s step"
         )

@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import ast
+from pathlib import Path
+
 import gymnasium as gym
 import pytest
 
@@ -42,3 +45,38 @@ def test_an_unknown_env_id_is_refused_with_the_valid_ones():
     valid = r"'pma_gym/PMAJoint-v0', 'pma_gym/PMALength-v0'"
     with pytest.raises(ValueError, match=r"'pma_gym/PMAArm-v0'.*" + valid):
         plant_of_env_id("pma_gym/PMAArm-v0")
+
+
+# ---------------------------------------------------------------- no kind by name outside the table
+ROOT = Path(__file__).resolve().parents[1]
+KIND_NAMES = set(PLANTS) | {kind.load for kind in PLANTS.values()}
+
+
+def name_comparisons(source: str) -> list[int]:
+    """The lines of ``source`` that compare something with a plant kind's (or its load's) name:
+    ``x == "joint"``, ``"length" != x``, ``x in ("length", "joint")``."""
+    def names(node: ast.AST) -> bool:
+        if isinstance(node, ast.Constant):
+            return node.value in KIND_NAMES
+        if isinstance(node, (ast.Tuple, ast.List, ast.Set)):
+            return any(names(e) for e in node.elts)
+        return False
+
+    return [node.lineno for node in ast.walk(ast.parse(source))
+            if isinstance(node, ast.Compare) and any(names(n) for n in (node.left, *node.comparators))]
+
+
+def test_the_finder_sees_each_form_of_comparison():
+    src = ('a = x == "joint"\nb = "length" != y\nc = z in ("length", "joint")\nd = w == "vertical"\n'
+           'e = v == "z"\n')
+    assert name_comparisons(src) == [1, 2, 3, 4]
+
+
+def test_no_plant_kind_name_is_compared_outside_the_table_of_kinds():
+    found = []
+    for pkg in ("pma_gym", "baselines", "train"):
+        for path in sorted((ROOT / pkg).rglob("*.py")):
+            if path == ROOT / "pma_gym" / "plants.py":
+                continue
+            found += [f"{path.relative_to(ROOT)}:{line}" for line in name_comparisons(path.read_text())]
+    assert found == [], "ask the PlantKind (pma_gym.plants) instead: " + ", ".join(found)

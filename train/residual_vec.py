@@ -10,7 +10,7 @@ import numpy as np
 from gymnasium import spaces
 
 from pma_gym.envs.batch_info import take_info
-from pma_gym.envs.sb3 import PMASB3VecEnv
+from pma_gym.envs.sb3 import PMASB3VecEnv, batched_env
 from train.residual import NominalVoltages, ResidualRule, nominal_controller
 
 
@@ -21,16 +21,11 @@ def make_residual_vec_env(
     """An SB3 ``VecEnv`` of ``n_envs`` residual-agent envs stepped as one batch (``ResidualVecEnv``):
     what ``make_vec_env`` over ``train.wrappers.make_env(..., residual=...)`` gives, on the batched
     env. ``seed``: env i is seeded ``seed + i`` at the first reset."""
-    from pma_gym.envs.vector import PMAVectorEnv
-    from pma_gym.plants import plant_of_env_id
     from pma_gym.validation import steps_per_period
 
-    plant = plant_of_env_id(env_id).name
     hold = steps_per_period("control_period", control_period, sim_dt)
-    kw = dict(env_kwargs or {})
-    kw.update(dt=float(sim_dt), substeps=1)
-    venv = PMAVectorEnv(n_envs, plant=plant, scenario=scenario, autoreset_mode="same_step", **kw)
-    out = ResidualVecEnv(venv, nominal_controller(plant, residual.get("nominal")),
+    venv = batched_env(env_id, n_envs, scenario, env_kwargs, dt=float(sim_dt), substeps=1)
+    out = ResidualVecEnv(venv, nominal_controller(venv.kind.name, residual.get("nominal")),
                          ResidualRule.from_config(residual), hold)
     if seed is not None:
         out.seed(seed)

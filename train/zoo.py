@@ -31,6 +31,7 @@ from typing import Any
 import gymnasium as gym
 import yaml
 
+from pma_gym.validation import steps_per_period
 from train.config import ALGOS, ENV_IDS, HYPERPARAMS, load_hyperparams, split
 
 ZOO = HYPERPARAMS / "zoo"
@@ -60,7 +61,7 @@ def to_zoo(algo: str, env_id: str) -> dict[str, Any]:
     hp = load_hyperparams(algo, env_id)
     pipe, kwargs = split(hp)
     period = float(pipe.get("control_period", 0.01))
-    substeps = int(round(period / SIM_DT))
+    substeps = steps_per_period("control_period", period, SIM_DT)
     zoo = {k: v for k, v in pipe.items() if k not in DROPPED and k != "env_kwargs"}
     zoo["env_kwargs"] = {**(pipe.get("env_kwargs") or {}), "dt": period, "substeps": substeps}
     zoo["env_wrapper"] = [{"train.zoo.TrainingScenarios": dict(pipe.get("scenario") or {})},

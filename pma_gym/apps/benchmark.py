@@ -42,6 +42,8 @@ from pma_gym.params import PMAParams
 from pma_gym.scenarios import HELD_OUT
 
 BASELINES = ("flatness-oracle", "flatness-nominal", "pid")
+#: the plant whose thesis scenarios carry the first target (the oracle ratio)
+TARGET_PLANT = "joint"
 #: the leading columns of runs.csv
 RUN_COLUMNS = ("policy", "scenario", "plant", "seed", "control_period")
 THESIS_DEFAULT = tuple(f"thesis-{k}" for k in range(2, 16))
@@ -312,7 +314,7 @@ def targets(rows: Sequence[dict], key: str = "rms_error_from_0.5s") -> str:
     lines = []
     for title, ref, cols, limit in (
         ("RMS error / flatness-oracle's, thesis joint scenarios (target <= 2)", "flatness-oracle",
-         [s for s, pl in scen_plant.items() if pl == "joint" and s not in HELD_OUT], 2.0),
+         [s for s, pl in scen_plant.items() if pl == TARGET_PLANT and s not in HELD_OUT], 2.0),
         ("RMS error / flatness-nominal's, model-mismatch scenarios (target for the residual agent < 1)",
          "flatness-nominal", [s for s in scen_plant if s.startswith("mismatch-")], 1.0),
     ):

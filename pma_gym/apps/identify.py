@@ -59,6 +59,7 @@ def run_excite(args: argparse.Namespace) -> int:
     from pma_gym.model.sensors import Sensors
     from pma_gym.paramfile import load_params
     from pma_gym.params import PMAParams
+    from pma_gym.plants import plant_kind
     from pma_gym.sysid.data import write_csv
     from pma_gym.sysid.excitation import excitation, read_sensors, record
 
@@ -70,7 +71,7 @@ def run_excite(args: argparse.Namespace) -> int:
         print(f"wrote {out} ({len(u)} samples; add u to the output of the rig's stabilising controller)")
         return 0
     params = PMAParams().with_changes(**load_params(args.params))
-    key = "z" if args.plant == "length" else "alpha"
+    key = plant_kind(args.plant).output_key
     noise_y = args.noise_y if args.noise_y is not None else (1e-5 if key == "z" else 2e-4)
     res_y = args.res_y if args.res_y is not None else (5e-6 if key == "z" else 1e-4)
     flags = {"--noise-p": args.noise_p, "--res-p": args.res_p, "--noise-y": noise_y, "--res-y": res_y}

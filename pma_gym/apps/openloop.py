@@ -28,12 +28,15 @@ import numpy as np
 from pma_gym.model.load import joint_external_force, joint_length
 from pma_gym.model.muscle import muscle_force
 from pma_gym.params import PMAParams
+from pma_gym.plants import PLANTS
 from pma_gym.references import Constant
 from pma_gym.rollout import Trajectory, rollout
 from pma_gym.scenarios import Scenario
 
 U_STEP = 0.02  # V (thesis 4.4.2)
 DURATION = 0.6  # s: every run reaches z_min before
+#: each run's constant reference: the output at z_init = 0.065 m as the figures give it
+START_OUTPUT = {"length": 0.065, "joint": 1.066}
 
 
 class OpenLoopInput:
@@ -64,7 +67,7 @@ class OpenLoopRun:
     t_off: float | None
 
     def scenario(self) -> Scenario:
-        ref = Constant(0.065) if self.plant == "length" else Constant(1.066)
+        ref = Constant(START_OUTPUT[self.plant])
         return Scenario(f"openloop-{self.figure}-{self.label}", self.plant, ref, DURATION,
                         {"ms": self.ms}, (), 0.065, self.friction, f"Fig. {self.figure}")
 
@@ -96,10 +99,7 @@ FIGURE_TITLES = {
 
 def simulate(run: OpenLoopRun, valve: str = "thesis") -> Trajectory:
     """Simulate one open-loop run until z_min or ``DURATION``."""
-    from pma_gym.envs import PMAJointEnv, PMALengthEnv
-
-    cls = PMALengthEnv if run.plant == "length" else PMAJointEnv
-    env = cls(scenario=run.scenario(), valve=valve)
+    env = PLANTS[run.plant].env_class()(scenario=run.scenario(), valve=valve)
     return rollout(env, OpenLoopInput(U_STEP, run.t_off))
 
 
@@ -133,7 +133,7 @@ def plot_openloop(trajs: dict[OpenLoopRun, Trajectory], out: Path, dpi: int = 90
         fig, (ax_y, ax_p) = plt.subplots(2, 1, figsize=(6.5, 5.0), sharex=True)
         for r in runs:
             tr = trajs[r]
-            y = tr.y if r.plant == "joint" else tr.y * 1e3
+            y = tr.y * PLANTS[r.plant].plot_scale
             (line,) = ax_y.plot(tr.t, y, label=r.label)
             ax_p.plot(tr.t, tr.p / 1e5, color=line.get_color())
             if tr.termination_reason == "length_below_min":
@@ -142,7 +142,7 @@ def plot_openloop(trajs: dict[OpenLoopRun, Trajectory], out: Path, dpi: int = 90
         if runs and runs[0].t_off is not None:
             for ax in (ax_y, ax_p):
                 ax.axvline(runs[0].t_off, color="grey", ls=":", lw=1)
-        ax_y.set_ylabel("joint angle [rad]" if runs[0].plant == "joint" else "length z [mm]")
+        ax_y.set_ylabel(PLANTS[runs[0].plant].axis_label)
         ax_p.set_ylabel("pressure [bar]")
         ax_p.set_xlabel("t [s]")
         ax_y.legend(loc="best", fontsize=8)

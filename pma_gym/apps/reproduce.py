@@ -102,10 +102,9 @@ def select(only: Sequence[str] | None) -> list[Experiment]:
 def simulate(key: str, valve: str = "thesis") -> Trajectory:
     """One closed-loop run of the oracle flatness controller (module-level: picklable)."""
     from baselines.flatness import FlatnessController
-    from pma_gym.envs import PMAJointEnv, PMALengthEnv
 
     scen = run_scenarios()[key]
-    env = (PMALengthEnv if scen.plant == "length" else PMAJointEnv)(scenario=scen, valve=valve)
+    env = PLANTS[scen.plant].env_class()(scenario=scen, valve=valve)
     from pma_gym.rollout import rollout
 
     return rollout(env, FlatnessController(plant=scen.plant, valve=valve))
@@ -394,9 +393,8 @@ def plot_experiment(exp: Experiment, trajs: dict[str, Trajectory], path: Path, d
 
     scen = run_scenarios()
     plant = scen[exp.runs[0]].plant
-    k = 1.0 if plant == "joint" else 1e3
-    unit = "rad" if plant == "joint" else "mm"
-    out_name = "angle alpha" if plant == "joint" else "length z"
+    kind = PLANTS[plant]
+    k, unit, out_name = kind.plot_scale, kind.plot_unit, kind.output_name
     fig, axes = plt.subplots(4, 1, figsize=(7.0, 8.5), sharex=True)
     for key in exp.runs:
         tr = trajs[key]

@@ -29,6 +29,7 @@ import numpy as np
 
 KEY = "rms_error_from_0.5s"
 REFERENCE = "flatness-nominal"
+STATS_PLANT = "joint"  # the statistics are over the thesis scenarios of this plant
 REPS = 2000  # bootstrap resamples (rliable's default for profiles; CIs move in the 3rd digit)
 SEED = 0  # bootstrap generator seed: the same rows give the same intervals
 
@@ -285,7 +286,7 @@ def section(rows: Sequence[Mapping], agents: Sequence[str], out: Path | None = N
     from pma_gym.scenarios import HELD_OUT
 
     labels = {Path(a).name for a in agents}
-    scen = list(dict.fromkeys(r["scenario"] for r in rows if r["plant"] == "joint" and r["scenario"]
+    scen = list(dict.fromkeys(r["scenario"] for r in rows if r["plant"] == STATS_PLANT and r["scenario"]
                               not in HELD_OUT))
     present = list(dict.fromkeys(r["policy"] for r in rows))
     if REFERENCE not in present or not scen:

@@ -25,9 +25,9 @@ import numpy as np
 from pma_gym.envs import rules as _rules
 from pma_gym.model import fast
 from pma_gym.model.friction import karnopp_stuck
-from pma_gym.model.load import LOADS, joint_angle, joint_angle_rate
 from pma_gym.model.muscle import FORCE_LAWS, ForceLaw, resolve_force_law
 from pma_gym.model.plant import Plant
+from pma_gym.plants import PlantKind, plant_of_load
 
 BACKENDS = ("auto", "numba", "numpy")
 _RULES = ("range_code", "outcome", "_bound", "observation", "reward", "after_transition")
@@ -66,29 +66,18 @@ def select_backend(backend: str, valve: Any = "thesis", integrator: Any = "rk4",
     return "numba" if fast.HAVE_NUMBA else "numpy"
 
 
-def _plant_globals(load: str, law: ForceLaw, compiled: bool) -> dict[str, Any]:
-    """The per-plant names of ``rules``: load force, force law, output map, ``JOINT``."""
-    joint = load == "joint"
-    fns: dict[str, Callable] = {"load_force": LOADS[load], "muscle_force": law.force, "lengths": law.lengths}
-    if joint:
-        fns.update(output=joint_angle, output_rate=joint_angle_rate)
-    else:
-        fns.update(output=_length_output, output_rate=_length_output_rate)
+def _plant_globals(kind: PlantKind, law: ForceLaw, compiled: bool) -> dict[str, Any]:
+    """The per-plant names of ``rules``: load force, force law, the kind's output map, ``STRAIGHTENS``."""
+    fns: dict[str, Callable] = {
+        "load_force": kind.load_force, "muscle_force": law.force, "lengths": law.lengths,
+        "output": kind.output, "output_rate": kind.output_rate,
+    }
     if compiled:
         fns = {name: fast.jit_model(fn) for name, fn in fns.items()}
-    return dict(fns, JOINT=joint)
+    return dict(fns, STRAIGHTENS=kind.straightens)
 
 
-def _length_output(z: Any, par: Any) -> Any:
-    """The length plant's output is the length itself."""
-    return z
-
-
-def _length_output_rate(z: Any, zdot: Any, par: Any) -> Any:
-    return zdot
-
-
-def bind_rules(load: str, glb: dict[str, Any], wrap: Callable[[Callable, dict], Any]) -> Any:
+def bind_rules(glb: dict[str, Any], wrap: Callable[[Callable, dict], Any]) -> Any:
     """The rules' functions re-bound to globals ``glb`` (plus the plant's names), each passed
     through ``wrap(fn, glb)`` (identity-like for numpy, a numba compile for numba)."""
     for name in _RULES:
@@ -131,13 +120,13 @@ class NumpyStepper:
 
     backend = "numpy"
 
-    def __init__(self, load: str, valve: Any, integrator: Any, force_law: Any = "thesis") -> None:
+    def __init__(self, kind: PlantKind, valve: Any, integrator: Any, force_law: Any = "thesis") -> None:
         self._friction = _KarnoppWhere()
-        self.plant = Plant(load=load, valve=valve, friction=self._friction, integrator=integrator,
+        self.plant = Plant(load=kind.load, valve=valve, friction=self._friction, integrator=integrator,
                            force_law=force_law)
-        glb = dict(vars(_rules), **_plant_globals(load, self.plant.law, False))
-        self.rules = bind_rules(load, glb, _numpy_clone)
-        self._float_rules = bind_rules(load, dict(glb, np=_np_floats), _numpy_clone)
+        glb = dict(vars(_rules), **_plant_globals(kind, self.plant.law, False))
+        self.rules = bind_rules(glb, _numpy_clone)
+        self._float_rules = bind_rules(dict(glb, np=_np_floats), _numpy_clone)
         self._float_par: tuple[bytes, Any] = (b"", None)
 
     def _floats(self, table: np.ndarray) -> Any:
@@ -217,13 +206,13 @@ class NumbaStepper:
 
     backend = "numba"
 
-    def __init__(self, load: str, valve: str, integrator: str, force_law: str = "thesis") -> None:
-        kern = fast.kernels(load, valve, integrator, force_law)
-        tag = f"{load}_{valve}_{integrator}_{force_law}_{_source_tag()}"
-        glb = dict(vars(_rules), np=fast._np_scalar, **_plant_globals(load, FORCE_LAWS[force_law], True))
+    def __init__(self, kind: PlantKind, valve: str, integrator: str, force_law: str = "thesis") -> None:
+        kern = fast.kernels(kind.load, valve, integrator, force_law)
+        tag = f"{kind.name}_{valve}_{integrator}_{force_law}_{_source_tag()}"
+        glb = dict(vars(_rules), np=fast._np_scalar, **_plant_globals(kind, FORCE_LAWS[force_law], True))
         for name in ("net_force", "slip_acceleration", "karnopp_stuck"):
             glb[name] = fast.jit_model(getattr(_rules, name))
-        self.rules = bind_rules(load, glb, lambda fn, g: fast._clone(fn, g, tag, inline=True))
+        self.rules = bind_rules(glb, lambda fn, g: fast._clone(fn, g, tag, inline=True))
         tglb = dict(globals(), transition=kern.step, after_transition=glb["after_transition"])
         self.single = fast._clone(_t_single, tglb, tag)
         self._finish = fast._clone(_t_finish, tglb, tag, noalias=True)
@@ -260,13 +249,15 @@ def _source_tag() -> str:
 _STEPPERS: dict[tuple, Any] = {}
 
 
-def stepper(load: str, valve: Any, integrator: Any, backend: str, force_law: Any = "thesis"
+def stepper(kind: PlantKind | str, valve: Any, integrator: Any, backend: str, force_law: Any = "thesis"
             ) -> NumpyStepper | NumbaStepper:
-    """The step for a plant's load model (``"vertical"`` or ``"joint"``), valve, integrator and
-    force law on ``backend`` (``select_backend``'s answer); compiled kernels are shared."""
+    """The step for a plant kind (``pma_gym.plants``), valve, integrator and force law on
+    ``backend`` (``select_backend``'s answer); compiled kernels are shared. A load model's name
+    (``"vertical"``, ``"joint"``) stands for the kind with that load."""
+    kind = plant_of_load(kind) if isinstance(kind, str) else kind
     if backend == "numpy":
-        return NumpyStepper(load, valve, integrator, force_law)
-    key = (load, valve, integrator, _law_name(force_law))
+        return NumpyStepper(kind, valve, integrator, force_law)
+    key = (kind, valve, integrator, _law_name(force_law))
     if key not in _STEPPERS:
         _STEPPERS[key] = NumbaStepper(*key)
     return _STEPPERS[key]

@@ -18,7 +18,6 @@ from pma_gym.envs import rules
 from pma_gym.envs.backend import select_backend, stepper
 from pma_gym.envs.episode import EnvSettings, pick_scenario, start_episode
 from pma_gym.model import fast
-from pma_gym.model.load import angle_to_length_derivatives, joint_angle, joint_angle_rate
 from pma_gym.scenarios import Scenario, get_scenario
 
 OBS_NAMES = rules.OBS_NAMES
@@ -79,7 +78,8 @@ class PMAEnv(gym.Env):
         self._source = cfg.scenario_source(scenario)
         self.force_law = cfg.law
         self.backend = select_backend(backend, valve, integrator, cfg.law)
-        self._step_fn = stepper(cfg.kind.load, valve, integrator, self.backend, cfg.law)
+        self.kind = cfg.kind
+        self._step_fn = stepper(cfg.kind, valve, integrator, self.backend, cfg.law)
         self._scale = cfg.kind.output_scale
         self._consts = (self.dt, self.substeps, self._scale, self.u_max, self.weights,
                         self.termination_penalty)
@@ -177,8 +177,7 @@ class PMAEnv(gym.Env):
             "ref": ref[1], "ref_output": ref[0], "params": dict(self._params_info), "stick": bool(stuck),
             "u": u, "friction": self.friction, "scenario": self.scenario.name,
         }
-        if self.plant_kind == "joint":
-            info["alpha"] = y
+        info[self.kind.output_key] = y  # "alpha" for the joint; for the length plant y is z itself
         if not rig.ideal_valve:
             info["u_valve"] = u_plant
         if rig.measured:  # the policy sees the readings; info keeps the true state
@@ -194,18 +193,14 @@ class PMAEnv(gym.Env):
 
     def output(self, z: float, zdot: float) -> tuple[float, float]:
         """Plant output and its rate: (z, zdot) for the length plant, (alpha, alpha_dot) for the joint."""
-        return z, zdot
+        return float(self.kind.output(z, self.params)), float(self.kind.output_rate(z, zdot, self.params))
 
     def reference(self, t: float) -> tuple[tuple, tuple]:
         """Reference at t in output units and in length units (both with three derivatives)."""
         r = tuple(float(v) for v in self.scenario.reference(t))
-        return r, r
+        return r, tuple(float(v) for v in self.kind.reference_to_length(*r, self.params))
 
     _REF_CHUNK = 256  # control steps of reference evaluated at once (one array call)
-
-    def _to_length(self, r: tuple) -> tuple:
-        """A reference in output units mapped to length units (identity for the length plant)."""
-        return r
 
     def _reference_at(self, k: int) -> tuple[tuple, tuple]:
         """``reference(k*dt)``, evaluated on the time grid a chunk at a time; only the current
@@ -218,10 +213,11 @@ class PMAEnv(gym.Env):
             t = np.arange(k0, min(k0 + self._REF_CHUNK, self._n_steps + 1)) * self.dt
             r = np.broadcast_arrays(*self.scenario.reference(t))
             out = list(map(tuple, np.stack(r, axis=1).tolist()))
-            if self.plant_kind == "length":
+            if self.kind.output_is_length:
                 rows = list(zip(out, out, strict=True))
             else:
-                ln = np.stack(np.broadcast_arrays(*self._to_length(tuple(r))), axis=1).tolist()
+                ln = self.kind.reference_to_length(*r, self.params)
+                ln = np.stack(np.broadcast_arrays(*ln), axis=1).tolist()
                 rows = list(zip(out, map(tuple, ln), strict=True))
             self._ref_chunk = (chunk, rows)
         return self._ref_chunk[1][k % self._REF_CHUNK]
@@ -234,26 +230,10 @@ class PMAEnv(gym.Env):
         from pma_gym.render import Renderer
 
         if self._renderer is None:
-            self._renderer = Renderer(self.plant_kind, self.render_mode)
+            self._renderer = Renderer(self.kind, self.render_mode)
         return self._renderer.draw(self)
 
     def close(self) -> None:
         if self._renderer is not None:
             self._renderer.close()
             self._renderer = None
-
-
-class JointMixin:
-    """Output maps for the joint: alpha from z (4.42), angle references to length (docs/model.md 1.3)."""
-
-    plant_kind = "joint"
-
-    def output(self, z: float, zdot: float) -> tuple[float, float]:
-        return float(joint_angle(z, self.params)), float(joint_angle_rate(z, zdot, self.params))
-
-    def reference(self, t: float) -> tuple[tuple, tuple]:
-        r = tuple(float(v) for v in self.scenario.reference(t))
-        return r, tuple(float(v) for v in angle_to_length_derivatives(*r, self.params))
-
-    def _to_length(self, r: tuple) -> tuple:
-        return angle_to_length_derivatives(*r, self.params)

@@ -163,7 +163,7 @@ def start_episode(settings: EnvSettings, scenario: Scenario, state: Any | None =
             "with p > 0"
         )
     lo, hi = law.lengths(params)
-    hi_all = min(hi, params.z0) if plant == "joint" else hi
+    hi_all = settings.kind.top_length(hi, params)
     if not (lo < z < hi_all):
         raise ValueError(
             f"options['state'] length z = {z!r} m lies outside the working range "

@@ -2,10 +2,10 @@
 
 from __future__ import annotations
 
-from pma_gym.envs.base import JointMixin, PMAEnv
+from pma_gym.envs.base import PMAEnv
 
 
-class PMAJointEnv(JointMixin, PMAEnv):
+class PMAJointEnv(PMAEnv):
     """
     ## Description
 
@@ -75,3 +75,5 @@ class PMAJointEnv(JointMixin, PMAEnv):
 
     * v0: initial version.
     """
+
+    plant_kind = "joint"

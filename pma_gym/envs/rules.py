@@ -10,7 +10,8 @@ env and the controllers alike. So they use only ``np.where``-style selects, no b
 
 Per plant, ``backend.bind_rules`` sets the module-level names below: ``load_force`` (the load
 model), ``muscle_force`` and ``lengths`` (the force law and the lengths it is used on),
-``output`` / ``output_rate`` (the output map y(z), y'(z, z')) and ``JOINT``.
+``output`` / ``output_rate`` (the output map y(z), y'(z, z')) and ``STRAIGHTENS``, all from the
+plant kind (``pma_gym.plants``).
 """
 
 from __future__ import annotations
@@ -22,13 +23,13 @@ import numpy as np
 from pma_gym.model.friction import karnopp_stuck
 from pma_gym.model.plant import net_force, slip_acceleration
 
-# bound per plant by ``backend.bind_rules`` (``JOINT`` is a compile-time constant for numba)
+# bound per plant by ``backend.bind_rules`` (``STRAIGHTENS`` is a compile-time constant for numba)
 load_force: Any = None
 muscle_force: Any = None
 lengths: Any = None
 output: Any = None
 output_rate: Any = None
-JOINT = False
+STRAIGHTENS = False  # PlantKind.straightens: the range ends at z0
 
 #: termination reason of each code; 0 = the episode runs on
 REASONS: tuple[str | None, ...] = (
@@ -49,7 +50,7 @@ def range_code(z: Any, par: Any) -> Any:
     """Termination code of a length past the force law's working range (0 inside it, and for NaN)."""
     lo, hi = lengths(par)
     code = np.where(z >= hi, ABOVE_MAX, RUNNING)
-    if JOINT:
+    if STRAIGHTENS:
         code = np.where(z >= par.z0, JOINT_STRAIGHT, code)
     return np.where(z <= lo, BELOW_MIN, code)
 
@@ -90,7 +91,7 @@ def outcome(
     zddot = np.where(slip & (code != NON_FINITE), slip_acceleration(f_net, zdot, par), 0.0)
     ended = code != RUNNING
     zddot = np.where(ended & ~np.isfinite(zddot), 0.0, zddot)
-    zz = np.where(ended, np.minimum(z, par.z0), z) if JOINT else z
+    zz = np.where(ended, np.minimum(z, par.z0), z) if STRAIGHTENS else z
     y = output(zz, par)
     ydot = output_rate(zz, zdot, par)
     y = np.where(ended, np.nan_to_num(y), y)

@@ -166,17 +166,21 @@ def make_sb3_vec_env(
         backend: ``PMAVectorEnv`` backend (``"auto"``, ``"numba"``, ``"numpy"``).
         info_keys: batched info keys to copy into every per-env info dict each step.
     """
-    plant = plant_of_env_id(env_id).name
-    kw = dict(env_kwargs or {})
-    if control_period is not None:
-        hold = steps_per_period("control_period", control_period, sim_dt)
-        kw.update(dt=float(control_period), substeps=hold)
-    venv = PMAVectorEnv(n_envs, plant=plant, scenario=scenario, autoreset_mode="same_step",
-                        backend=backend, **kw)
+    step = {} if control_period is None else {
+        "dt": float(control_period), "substeps": steps_per_period("control_period", control_period, sim_dt)}
+    venv = batched_env(env_id, n_envs, scenario, env_kwargs, backend=backend, **step)
     out = PMASB3VecEnv(venv, rescale_action=rescale_action, info_keys=info_keys)
     if seed is not None:
         out.seed(seed)
     return out
 
 
-__all__ = ["PMASB3VecEnv", "make_sb3_vec_env"]
+def batched_env(env_id: str, n_envs: int, scenario: Any, env_kwargs: dict | None,
+                **step: Any) -> PMAVectorEnv:
+    """The ``PMAVectorEnv`` of ``n_envs`` plants of ``env_id``'s kind for SB3 (autoreset in the
+    same step): ``env_kwargs`` with ``step`` (dt, substeps, backend) over them."""
+    return PMAVectorEnv(n_envs, plant=plant_of_env_id(env_id).name, scenario=scenario,
+                        autoreset_mode="same_step", **{**(env_kwargs or {}), **step})
+
+
+__all__ = ["PMASB3VecEnv", "batched_env", "make_sb3_vec_env"]

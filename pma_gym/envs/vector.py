@@ -45,7 +45,6 @@ from pma_gym.envs.batch_info import merge_info, scatter_info, take_info
 from pma_gym.envs.episode import EnvSettings, ParamSchedule, pick_scenario, start_episode
 from pma_gym.envs.vector_reference import BatchedReference
 from pma_gym.model import fast
-from pma_gym.model.load import angle_to_length_derivatives
 from pma_gym.params import PARAM_NAMES
 from pma_gym.scenarios import get_scenario
 from pma_gym.validation import check_positive
@@ -110,7 +109,7 @@ class PMAVectorEnv(VectorEnv):
         if threads > 1 and self.backend != "numba":
             raise ValueError(f"threads = {threads!r} needs the numba backend (numba installed, backend "
                              f"'auto' or 'numba'), got backend {backend!r}")
-        self._step_fn = stepper(cfg.kind.load, cfg.valve, cfg.integrator, self.backend, cfg.law)
+        self._step_fn = stepper(cfg.kind, cfg.valve, cfg.integrator, self.backend, cfg.law)
         self.force_law = cfg.law
         self.threads = int(threads)
         if self.threads > 1:
@@ -132,7 +131,7 @@ class PMAVectorEnv(VectorEnv):
                                                    dtype=np.float32)
         self.observation_space = batch_space(self.single_observation_space, n)
         self.action_space = batch_space(self.single_action_space, n)
-        self._joint = plant == "joint"
+        self.kind = cfg.kind
         self._consts = (cfg.dt, cfg.substeps, cfg.kind.output_scale, cfg.u_max, cfg.weights,
                         cfg.termination_penalty)
 
@@ -232,19 +231,19 @@ class PMAVectorEnv(VectorEnv):
     def _references(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Reference of every env at its time, in output and in length units, each (4, N)."""
         ref_out = self._ref(t)
-        if not self._joint:
+        if self.kind.output_is_length:
             return ref_out, ref_out
         if self._ref_len_version != (self._ref.version, self._table_version):
-            self._ref_len = np.stack(angle_to_length_derivatives(*ref_out, self._cols))  # static rows
+            self._ref_len = np.stack(self.kind.reference_to_length(*ref_out, self._cols))  # static rows
             self._ref_len_version = (self._ref.version, self._table_version)
             return ref_out, self._ref_len.copy()
         ref_len = self._ref_len.copy()
         dyn = self._ref.dynamic
         if dyn.size == self.num_envs:
-            ref_len[:] = angle_to_length_derivatives(*ref_out, self._cols)
+            ref_len[:] = self.kind.reference_to_length(*ref_out, self._cols)
         elif dyn.size:
             geom = fast.par_columns(self._table[:, dyn])
-            ref_len[:, dyn] = angle_to_length_derivatives(*ref_out[:, dyn], geom)
+            ref_len[:, dyn] = self.kind.reference_to_length(*ref_out[:, dyn], geom)
         return ref_out, ref_len
 
     def _observe_reset(self, ix: np.ndarray) -> tuple[np.ndarray, dict]:
@@ -293,8 +292,7 @@ class PMAVectorEnv(VectorEnv):
             "params": self._params_dict(ix),
             "stick": stuck, "u": u.copy(), **self._names_dict(ix),
         }
-        if self._joint:
-            info["alpha"] = y
+        info[self.kind.output_key] = y  # "alpha" for the joint; for the length plant y is z itself
         for key in list(info):
             info["_" + key] = true
         ended = code != 0

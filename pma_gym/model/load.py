@@ -67,6 +67,21 @@ def angle_to_length_derivatives(
     return z, z1, z2, z3
 
 
+def length_output(z: Any, params: PMAParams) -> Any:
+    """The vertical load's output is the length itself (and so is its inverse), m."""
+    return z
+
+
+def length_output_rate(z: Any, zdot: Any, params: PMAParams) -> Any:
+    """The rate of the length output, zdot, m/s."""
+    return zdot
+
+
+def length_derivatives(y: Any, d1: Any, d2: Any, d3: Any, params: PMAParams) -> tuple[Any, Any, Any, Any]:
+    """A length reference and its derivatives are already in length units."""
+    return y, d1, d2, d3
+
+
 LOADS: dict[str, Callable[[Any, PMAParams], Any]] = {
     "vertical": vertical_load_force,
     "joint": joint_external_force,

@@ -108,12 +108,9 @@ class Sensors:
     @classmethod
     def realistic(cls, plant: str = "length") -> Sensors:
         """The rig of the module docstring: SPAU pressure transmitter, 12 bit length or angle sensor."""
-        if plant not in ("length", "joint"):
-            raise ValueError(f"plant = {plant!r}; valid plants are ['joint', 'length']")
-        if plant == "length":
-            res, noise = 0.1 / 4096, 0.5 * 0.1 / 4096
-        else:
-            res, noise = 2 * math.pi / 4096, 0.0
+        from pma_gym.plants import plant_kind  # the table imports the model
+
+        res, noise = plant_kind(plant).output_sensor
         return cls(length_noise=noise, length_resolution=res, pressure_noise=3000.0,
                    pressure_offset=15000.0, pressure_resolution=10e5 / 4096, delay=2, velocity=False)
 

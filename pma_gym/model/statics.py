@@ -14,6 +14,7 @@ import numpy as np
 from pma_gym.model.load import LOADS, joint_angle
 from pma_gym.model.muscle import ForceLaw, resolve_force_law
 from pma_gym.params import PMAParams
+from pma_gym.plants import plant_of_load
 
 
 def equilibrium_pressure(z: Any, params: PMAParams, load: str = "vertical",
@@ -34,10 +35,11 @@ def holding_lengths(params: PMAParams, load: str = "vertical", force_law: str | 
     where no length can be held. ``params`` must be scalar.
     """
     law = resolve_force_law(force_law)
+    kind = plant_of_load(load)
     lo, hi = (float(v) for v in law.lengths(params))
-    if load == "joint":
-        hi = min(hi, float(params.z0))
-    z = np.linspace(lo, hi, n)[1:-1] if load == "joint" else np.linspace(lo, hi, n)[1:]
+    hi = float(kind.top_length(hi, params))
+    # a joint's load force is unbounded at z0, so that end is left out as the lower one is
+    z = np.linspace(lo, hi, n)[1:-1] if kind.straightens else np.linspace(lo, hi, n)[1:]
     with np.errstate(divide="ignore", invalid="ignore"):
         p = equilibrium_pressure(z, params, load, law)
     ok = np.isfinite(p) & (p >= params.p0) & (p <= params.ps)

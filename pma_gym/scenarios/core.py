@@ -13,7 +13,6 @@ from typing import Any
 
 import numpy as np
 
-from pma_gym.model.load import joint_angle, joint_external_force, vertical_load_force
 from pma_gym.model.muscle import FORCE_LAWS, resolve_force_law
 from pma_gym.model.plant import equilibrium_pressure
 from pma_gym.params import PARAM_NAMES, PMAParams
@@ -132,18 +131,12 @@ class Scenario:
                              "(all values must be finite numbers)")
         lo, hi = float(y.min()), float(y.max())
         z_lo, z_hi = (float(v) for v in resolve_force_law(self.force_law).lengths(p))
-        if self.plant == "length":
-            ok = z_lo < lo and hi < z_hi
-            allowed = f"({z_lo:g}, {z_hi:g}) m"
-        else:  # alpha = 0 at z0, alpha(z_min) at full contraction (4.42)
-            alpha_max = float(joint_angle(z_lo, p))
-            ok = 0.0 < lo and hi < alpha_max
-            allowed = f"(0, {alpha_max:.4g}) rad, i.e. lengths in (z_min, z0)"
-        if not ok:
-            unit = "m" if self.plant == "length" else "rad"
+        kind = PLANTS[self.plant]
+        y_lo, y_hi, allowed = kind.reference_range(z_lo, z_hi, p)
+        if not (y_lo < lo and hi < y_hi):
             raise ValueError(
-                f"Scenario {self.name!r}: its reference spans [{lo:g}, {hi:g}] {unit}, outside the working "
-                f"range of the {self.plant} plant {allowed}"
+                f"Scenario {self.name!r}: its reference spans [{lo:g}, {hi:g}] {kind.output_unit}, outside "
+                f"the working range of the {self.plant} plant {allowed}"
             )
 
     def initial_params(self, base: PMAParams | None = None) -> PMAParams:
@@ -160,14 +153,14 @@ def check_initial_length(z: Any, plant: str, params: PMAParams, what: str, force
     law = resolve_force_law(force_law)
     z_lo, z_hi = law.lengths(params)
     lo = float(np.max(z_lo))
-    hi = float(np.min(np.minimum(params.z0, z_hi) if plant == "joint" else z_hi))
+    kind = PLANTS[plant]
+    hi = float(np.min(kind.top_length(z_hi, params)))
     if not (_is_number(z) and lo < z < hi):
-        edge = "z0" if plant == "joint" else ("min(z_max, h/sqrt(3))" if law.name == "thesis" else "z_max")
         raise ValueError(
             f"{what} = {z!r} m lies outside the working range of the {plant} plant "
-            f"({lo:g}, {hi:g}) m, i.e. (z_min, {edge})"
+            f"({lo:g}, {hi:g}) m, i.e. (z_min, {kind.edge_name(law.name)})"
         )
-    load = joint_external_force(z, params) if plant == "joint" else vertical_load_force(z, params)
+    load = kind.load_force(z, params)
     p = equilibrium_pressure(z, load, params, law)
     if not (np.all(np.isfinite(p)) and np.all(p > 0)):
         raise ValueError(

@@ -15,7 +15,6 @@ from typing import Any
 
 import numpy as np
 
-from pma_gym.model.load import joint_length
 from pma_gym.model.plant import Plant
 from pma_gym.params import ATM, PMAParams
 from pma_gym.plants import PLANTS, plant_kind
@@ -83,14 +82,15 @@ class RandomScenario(ScenarioSampler):
         check_sine_ranges(self.sine_amplitude, self.sine_frequency, "RandomScenario: ")
         if self.reference_range is not None:
             what = f"RandomScenario.reference_range = {self.reference_range!r}:"
+            kind = plant_kind(self.plant)
             for y in self.reference_range:
-                if self.plant == "joint" and not y > 0:
+                if kind.straightens and not y > 0:
                     raise ValueError(f"{what} joint angles must be positive (alpha = 0: straight joint)")
-                z = y if self.plant == "length" else float(joint_length(y, PMAParams()))
+                z = y if kind.output_is_length else float(kind.to_length(y, PMAParams()))
                 check_initial_length(z, self.plant, PMAParams(), f"{what} the length at {y!r}")
 
     def sample(self, rng: np.random.Generator) -> Scenario:
-        mass = self.mass or ((0.5, 1.5) if self.plant == "length" else (0.5, 1.0))
+        mass = self.mass or plant_kind(self.plant).train_mass
         lo, hi = self.reference_range or REFERENCE_RANGE[self.plant]
         ref = random_smooth(rng, lo, hi, self.duration, sine_amplitude=self.sine_amplitude,
                             sine_frequency=self.sine_frequency)
@@ -108,7 +108,7 @@ class RandomScenario(ScenarioSampler):
             value = float(rng.uniform(*{"ms": mass, "ps": self.ps, "T": self.T}[which]))
             schedule.append(ParamStep(float(t), {which: value}))
         y0 = float(ref(0.0)[0])
-        z0 = y0 if self.plant == "length" else float(joint_length(y0, PMAParams()))
+        z0 = float(plant_kind(self.plant).to_length(y0, PMAParams()))
         return Scenario(
             name=self.name, plant=self.plant, reference=ref, duration=self.duration,
             params=params, schedule=tuple(schedule), z_init=z0,
@@ -119,8 +119,9 @@ def holding_pressure(plant: str, y: Any, ms: float) -> float:
     """Largest equilibrium pressure (thesis 4.48) over outputs ``y`` with mass ``ms``, Pa."""
     par = PMAParams(ms=ms)
     y = np.asarray(y, dtype=float)
-    z = y if plant == "length" else joint_length(y, par)
-    pl = Plant(load=plant_kind(plant).load)
+    kind = plant_kind(plant)
+    z = kind.to_length(y, par)
+    pl = Plant(load=kind.load)
     return float(np.max(pl.equilibrium_pressure(z, par)))
 
 

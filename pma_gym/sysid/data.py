@@ -16,6 +16,7 @@ import numpy as np
 
 from pma_gym.model.load import joint_angle, joint_length
 from pma_gym.params import PMAParams
+from pma_gym.plants import plant_kind
 
 OUTPUT_COLUMN = {"length": "z", "joint": "alpha"}
 
@@ -115,8 +116,9 @@ def check_recording(
     if not positive.all():
         row = _bad_row(positive)
         raise ValueError(f"column 'p' row {row}: pressure {data['p'][row - 1]!r} Pa must be > 0 (absolute)")
-    lo, hi = float(params.z_min), float(params.z0 if plant == "joint" else params.z_upper)
-    if plant == "joint":
+    kind = plant_kind(plant)
+    lo, hi = float(params.z_min), float(kind.upper_edge(params))
+    if not kind.output_is_length:
         z = joint_length(data["alpha"], params)
         a_lo, a_hi = float(joint_angle(hi, params)), float(joint_angle(lo, params))
         ok = (data["alpha"] > a_lo) & (data["alpha"] < a_hi)

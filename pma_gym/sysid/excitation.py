@@ -1,6 +1,6 @@
 """Excitation signals for a rig, and the simulated stand-in for the rig that records them.
 
-The thesis plant is open-loop unstable (one pole near +12 1/s at rest, SPEC 1.6): a voltage
+The thesis plant is open-loop unstable (one pole near +12 1/s at rest, docs/model.md 1.6): a voltage
 signal alone drives the load to the end of its range within a fraction of a second. So the
 excitation is a voltage *added* to a stabilising feedback, and what is recorded and fitted is
 the voltage actually applied (feedback + excitation). ``record`` simulates that loop with the
@@ -15,11 +15,11 @@ import numpy as np
 import scipy.signal
 
 from pma_gym.envs.backend import select_backend
-from pma_gym.model.load import joint_angle
 from pma_gym.model.plant import Plant
 from pma_gym.model.sensors import Sensors
 from pma_gym.params import PMAParams
-from pma_gym.sysid.simulate import LOADS, _stepper, param_table
+from pma_gym.plants import plant_kind
+from pma_gym.sysid.simulate import _stepper, param_table
 
 KINDS = ("prbs", "chirp", "steps", "random-steps")
 
@@ -116,7 +116,7 @@ class Feedback:
 def stabilising_feedback(plant: str, params: PMAParams, z_set: float = 0.065,
                          poles: tuple[float, float, float] = (-30.0, -35.0, -40.0)) -> Feedback:
     """State feedback placing the poles of the plant linearised at rest at ``z_set`` (slip mode)."""
-    model = Plant(load=LOADS[plant], friction="viscous")
+    model = Plant(load=plant_kind(plant).load, friction="viscous")
     p_set = float(model.equilibrium_pressure(z_set, params))
     x = np.array([p_set, z_set, 0.0])
 
@@ -147,7 +147,8 @@ def record(plant: str, u_exc: np.ndarray, params: PMAParams, dt: float, feedback
     """
 
     feedback = feedback or stabilising_feedback(plant, PMAParams())
-    p_eq = float(Plant(load=LOADS[plant]).equilibrium_pressure(feedback.z_set, params))
+    kind = plant_kind(plant)
+    p_eq = float(Plant(load=kind.load).equilibrium_pressure(feedback.z_set, params))
     feedback = Feedback(feedback.z_set, p_eq, feedback.gains)
     step = _stepper(plant, select_backend(backend))
     table = param_table([params])
@@ -161,10 +162,10 @@ def record(plant: str, u_exc: np.ndarray, params: PMAParams, dt: float, feedback
         if k + 1 < n:
             step(p, z, v, u, table, dt, 1, karnopp)
     if not np.all(np.isfinite(out["z"])) or np.any(out["z"] <= params.z_min) or np.any(
-            out["z"] >= (params.z0 if plant == "joint" else params.z_upper)):
+            out["z"] >= kind.upper_edge(params)):
         raise ValueError("the simulated rig left the working range; lower the excitation amplitude")
-    if plant == "joint":
-        out["alpha"] = joint_angle(out["z"], params)
+    if not kind.output_is_length:
+        out[kind.output_key] = kind.output(out["z"], params)
     return out
 
 

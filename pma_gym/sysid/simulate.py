@@ -16,8 +16,7 @@ from pma_gym.envs.backend import select_backend
 from pma_gym.model import fast
 from pma_gym.model.plant import Plant
 from pma_gym.params import PMAParams
-
-LOADS = {"length": "vertical", "joint": "joint"}
+from pma_gym.plants import plant_kind
 
 
 def param_table(param_sets: list[PMAParams]) -> np.ndarray:
@@ -33,7 +32,7 @@ def _stepper(plant: str, backend: str) -> Any:
 
     Kept in one small function so that a change of the kernels' calling convention is one edit.
     """
-    load = LOADS[plant]
+    load = plant_kind(plant).load
     if backend == "numba":
         kern = fast.kernels(load, "thesis", "rk4")
 
@@ -76,8 +75,7 @@ def simulate_windows(
         that leaves the model's working range keeps integrating; its values may turn non-finite
         (callers treat that as a bad fit, never as data).
     """
-    if plant not in LOADS:
-        raise ValueError(f"plant = {plant!r}; valid plants are {sorted(LOADS)}")
+    plant_kind(plant)  # a ValueError naming the valid plants
     if friction not in ("karnopp", "viscous"):
         raise ValueError(f"friction = {friction!r}; valid names are ['karnopp', 'viscous']")
     step = _stepper(plant, select_backend(backend))
