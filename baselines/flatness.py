@@ -36,7 +36,7 @@ from pma_gym.model.muscle import (
 from pma_gym.model.valve import physical_valve_voltage, thesis_flow_function
 from pma_gym.params import PMAParams
 from pma_gym.plants import PLANTS, plant_of_load
-from pma_gym.validation import check_positive
+from pma_gym.validation import check_choice, check_positive
 
 KNOWLEDGE = ("oracle", "nominal")
 ACCELERATION = ("measured", "model")
@@ -174,12 +174,6 @@ def flatness_voltage(
     return voltage_for_mass_flow(mdot, p, params, valve, u_max)
 
 
-def _choice(name: str, value: Any, allowed: Sequence[str]) -> str:
-    if value not in allowed:
-        raise ValueError(f"{name} = {value!r} is not allowed; valid values are {list(allowed)}")
-    return value
-
-
 class FlatnessController:
     """The thesis' flatness-based controller on the policy protocol (``reset``, ``act``).
 
@@ -223,16 +217,16 @@ class FlatnessController:
         force_law: str | ForceLaw = "thesis",
         observer: Any = None,
     ) -> None:
-        self.plant = _choice("plant", plant, tuple(PLANTS))
+        self.plant = check_choice("plant", plant, tuple(PLANTS))
         self.gains = gains_from_poles(poles)
         self.poles = tuple(poles)
-        self.knowledge = _choice("knowledge", knowledge, KNOWLEDGE)
-        self.acceleration = _choice("acceleration", acceleration, ACCELERATION)
+        self.knowledge = check_choice("knowledge", knowledge, KNOWLEDGE)
+        self.acceleration = check_choice("acceleration", acceleration, ACCELERATION)
         if params is not None and not isinstance(params, PMAParams):
             raise ValueError(f"params must be a PMAParams or None, got {params!r}")
         self.params = params or PMAParams()
         self.u_max = check_positive("u_max", u_max)
-        self.valve = _choice("valve", valve, tuple(VALVE_INVERSES))
+        self.valve = check_choice("valve", valve, tuple(VALVE_INVERSES))
         self.control_period = check_positive("control_period", control_period, allow_none=True)
         self.force_law = resolve_force_law(force_law)
         self._observer_spec = observer
@@ -258,12 +252,12 @@ class FlatnessController:
         env = getattr(env, "unwrapped", env)
         kind = getattr(env, "plant_kind", None)
         if kind is not None:
-            self.plant = _choice("env.plant_kind", kind, tuple(PLANTS))
+            self.plant = check_choice("env.plant_kind", kind, tuple(PLANTS))
         if getattr(env, "u_max", None) is not None:
             self.u_max = float(env.u_max)
         valve = getattr(env, "valve", None)
         if isinstance(valve, str):
-            self.valve = _choice("env.valve", valve, tuple(VALVE_INVERSES))
+            self.valve = check_choice("env.valve", valve, tuple(VALVE_INVERSES))
         law = getattr(env, "force_law", None)
         if law is not None:
             self.force_law = resolve_force_law(law)

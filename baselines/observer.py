@@ -38,6 +38,7 @@ from pma_gym.model.muscle import ForceLaw, resolve_force_law
 from pma_gym.model.plant import net_force, slip_acceleration
 from pma_gym.params import PMAParams
 from pma_gym.plants import plant_kind
+from pma_gym.validation import check_positive, resolve
 
 #: the info entries an observer-based controller reads: measured pressure [Pa] and output [m or rad]
 MEASURED_KEYS = ("p_meas", "y_meas")
@@ -74,13 +75,6 @@ def observer_gains(omega: float, dt: float) -> np.ndarray:
     return phi @ np.linalg.solve(obs, np.array([0.0, 0.0, 1.0]))
 
 
-def _positive(name: str, value: Any) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.number)) or not (
-            math.isfinite(value) and value > 0):
-        raise ValueError(f"{name} = {value!r} is not allowed; it must be a positive finite number")
-    return float(value)
-
-
 @dataclass
 class Observer:
     """Estimates (z, z', z'') of N plants from measured length and pressure (module docstring).
@@ -109,8 +103,8 @@ class Observer:
     def __post_init__(self) -> None:
         if self.kind not in OBSERVERS:
             raise ValueError(f"observer = {self.kind!r}; valid names are {sorted(OBSERVERS)}")
-        self.omega = _positive("Observer.omega", self.omega)
-        self.dt = _positive("Observer.dt", self.dt)
+        self.omega = check_positive("Observer.omega", self.omega)
+        self.dt = check_positive("Observer.dt", self.dt)
         if isinstance(self.delay, bool) or not isinstance(self.delay, (int, np.integer)) or self.delay < 0:
             raise ValueError(f"Observer.delay = {self.delay!r} is not allowed; it must be an integer >= 0")
         if self.load not in LOADS:
@@ -157,9 +151,8 @@ OBSERVERS = ("eso", "hgo")
 
 def get_observer(observer: str | Observer, **kwargs: Any) -> Observer:
     """An ``Observer`` from a name of ``OBSERVERS`` (with keyword settings) or the object itself."""
-    if isinstance(observer, Observer):
-        return observer
-    return Observer(kind=observer, **kwargs)
+    return resolve(observer, OBSERVERS, Observer, "observer = {value!r}; valid names are {names}",
+                   make=lambda name: Observer(kind=name, **kwargs))
 
 
 class StateEstimator:

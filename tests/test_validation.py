@@ -585,3 +585,21 @@ def test_steps_per_period_counts_whole_steps(period, dt, hold):
 def test_steps_per_period_refuses_a_period_that_is_no_whole_multiple(period):
     with raises("control_period", repr(period)):
         steps_per_period("control_period", period, 1e-3)
+
+
+# ---------------------------------------------------------------- the one resolver
+def test_resolve_takes_a_name_an_accepted_object_or_refuses_naming_the_valid_names():
+    from pma_gym.validation import resolve
+
+    registry = {"b": 2, "a": 1}
+    assert resolve("a", registry, int, "x = {value!r}; valid {names}") == 1
+    assert resolve(7, registry, int, "x = {value!r}; valid {names}") == 7  # accepted as it is
+    assert resolve("b", registry, int, "", make=lambda v: v * 10) == 20
+    assert resolve(len, registry, callable, "") is len
+    assert resolve("eso", ("eso", "hgo"), int, "") == "eso"  # a collection of names gives the name
+    with raises("x = 'c'; valid ['a', 'b']"):
+        resolve("c", registry, int, "x = {value!r}; valid {names}")
+    with raises("x = 'c'; valid ['b', 'a']"):
+        resolve("c", registry, int, "x = {value!r}; valid {names}", names=list(registry))
+    with raises("not a name: 2.5"):
+        resolve(2.5, registry, int, "x = {value!r}", wrong_type="not a name: {value!r}")

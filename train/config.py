@@ -16,6 +16,7 @@ from typing import Any
 import yaml
 
 from pma_gym import plants
+from pma_gym.validation import check_choice
 
 HYPERPARAMS = Path(__file__).resolve().parent / "hyperparams"
 ALGOS = ("ppo", "sac", "td3", "recurrentppo", "tqc", "crossq")  # train.algos.CLASSES
@@ -26,11 +27,6 @@ PIPELINE_KEYS = (
     "noise_type", "noise_std", "vec_env", "frame_stack",
 )
 ACTIVATIONS = ("tanh", "relu", "elu", "leaky_relu")
-
-
-def _check(name: str, value: str, allowed: tuple[str, ...]) -> None:
-    if value not in allowed:
-        raise ValueError(f"{name} = {value!r} is not allowed; valid values are {list(allowed)}")
 
 
 def _numeric(value: Any) -> Any:
@@ -62,8 +58,8 @@ def load_hyperparams(
     algo: str, env_id: str, overrides: dict[str, Any] | None = None, residual: bool = False
 ) -> dict[str, Any]:
     """The resolved hyperparameters of ``algo`` on ``env_id`` (YAML, then residual, then overrides)."""
-    _check("algo", algo, ALGOS)
-    _check("env", env_id, ENV_IDS)
+    check_choice("algo", algo, ALGOS)
+    check_choice("env", env_id, ENV_IDS)
     text = (HYPERPARAMS / f"{algo}.yml").read_text()
     table = yaml.safe_load(text) or {}
     if env_id not in table:
@@ -96,7 +92,7 @@ def build_algo_kwargs(algo_kwargs: dict[str, Any], n_actions: int = 1, pipe: dic
     kw = copy.deepcopy(algo_kwargs)
     pk = kw.get("policy_kwargs")
     if isinstance(pk, dict) and isinstance(pk.get("activation_fn"), str):
-        _check("policy_kwargs.activation_fn", pk["activation_fn"], ACTIVATIONS)
+        check_choice("policy_kwargs.activation_fn", pk["activation_fn"], ACTIVATIONS)
         pk["activation_fn"] = {"tanh": torch.nn.Tanh, "relu": torch.nn.ReLU, "elu": torch.nn.ELU,
                                "leaky_relu": torch.nn.LeakyReLU}[pk["activation_fn"]]
     for key in ("learning_rate", "clip_range"):
@@ -108,7 +104,7 @@ def build_algo_kwargs(algo_kwargs: dict[str, Any], n_actions: int = 1, pipe: dic
     if pipe.get("noise_type"):
         from stable_baselines3.common.noise import NormalActionNoise, OrnsteinUhlenbeckActionNoise
 
-        _check("noise_type", pipe["noise_type"], ("normal", "ornstein-uhlenbeck"))
+        check_choice("noise_type", pipe["noise_type"], ("normal", "ornstein-uhlenbeck"))
         cls = NormalActionNoise if pipe["noise_type"] == "normal" else OrnsteinUhlenbeckActionNoise
         std = float(pipe.get("noise_std", 0.1))
         kw["action_noise"] = cls(np.zeros(n_actions), std * np.ones(n_actions))

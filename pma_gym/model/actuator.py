@@ -37,12 +37,10 @@ from typing import Any
 
 import numpy as np
 
+from pma_gym.validation import is_number, resolve
+
 #: pressure-wave travel time through 1 m of tubing, l / sqrt(eta R T) at 298 K, s
 TUBE_DELAY = 1.0 / math.sqrt(1.4 * 287.0 * 298.0)
-
-
-def _real(x: Any) -> bool:
-    return not isinstance(x, bool) and isinstance(x, (int, float, np.number)) and not math.isnan(x)
 
 
 def lag_factor(bandwidth: float, dt: float) -> float:
@@ -65,7 +63,7 @@ def deadband(u: Any, width: float) -> Any:
 
 def dead_time_samples(dead_time: Any, dt: float) -> int:
     """The dead time as whole samples: an integer >= 0, or seconds that are a multiple of ``dt``."""
-    if not _real(dead_time):
+    if not is_number(dead_time):
         raise ValueError(f"dead_time = {dead_time!r} is not allowed; it must be an integer >= 0 (samples) "
                          "or seconds given as a float that is a whole multiple of dt")
     if isinstance(dead_time, (int, np.integer)):
@@ -101,13 +99,13 @@ class Actuator:
 
     def __post_init__(self) -> None:
         dt = self.dt
-        if not (_real(dt) and math.isfinite(dt) and dt > 0):
+        if not (is_number(dt) and math.isfinite(dt) and dt > 0):
             raise ValueError(f"Actuator.dt = {dt!r} is not allowed; it must be a positive finite number (s)")
         bw = self.bandwidth
-        if not (_real(bw) and bw > 0):
+        if not (is_number(bw) and bw > 0):
             raise ValueError(f"Actuator.bandwidth = {bw!r} Hz is not allowed; it must be > 0 (inf: no lag)")
         db = self.deadband
-        if not (_real(db) and math.isfinite(db) and db >= 0):
+        if not (is_number(db) and math.isfinite(db) and db >= 0):
             raise ValueError(f"Actuator.deadband = {db!r} V is not allowed; it must be a finite number >= 0")
         object.__setattr__(self, "bandwidth", float(bw))
         object.__setattr__(self, "deadband", float(db))
@@ -184,8 +182,6 @@ def get_actuator(actuator: str | Actuator | None, dt: float = 1e-3) -> Actuator:
     """An ``Actuator`` from a name of ``ACTUATORS`` (for step ``dt``), the object itself or None (ideal)."""
     if actuator is None:
         return Actuator.ideal(dt)
-    if isinstance(actuator, Actuator):
-        return actuator
-    if isinstance(actuator, str) and actuator in ACTUATORS:
-        return ACTUATORS[actuator](dt)
-    raise ValueError(f"actuator = {actuator!r}; valid names are {sorted(ACTUATORS)} (or an Actuator)")
+    return resolve(actuator, ACTUATORS, Actuator,
+                   "actuator = {value!r}; valid names are {names} (or an Actuator)",
+                   make=lambda factory: factory(dt))

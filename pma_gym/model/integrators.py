@@ -29,12 +29,3 @@ INTEGRATORS: dict[str, Callable[[Callable[[State], State], State, float], State]
     "rk4": rk4_step,
     "euler": euler_step,
 }
-
-
-def resolve(kind: str, value: Any, registry: dict[str, Any]) -> Any:
-    """Look a component up by name, or pass a callable through; unknown names list the valid ones."""
-    if callable(value):
-        return value
-    if isinstance(value, str) and value in registry:
-        return registry[value]
-    raise ValueError(f"unknown {kind} {value!r}; valid names are {sorted(registry)}")

@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 
 from pma_gym.params import PMAParams
+from pma_gym.validation import resolve
 
 
 def muscle_volume(z: Any, params: PMAParams) -> Any:
@@ -190,8 +191,5 @@ def tondu_lopez_law(k: float) -> ForceLaw:
 
 def resolve_force_law(law: str | ForceLaw) -> ForceLaw:
     """A ``ForceLaw`` from a name of ``FORCE_LAWS`` or the object itself."""
-    if isinstance(law, ForceLaw):
-        return law
-    if isinstance(law, str) and law in FORCE_LAWS:
-        return FORCE_LAWS[law]
-    raise ValueError(f"force_law = {law!r}; valid names are {sorted(FORCE_LAWS)} (or a ForceLaw)")
+    return resolve(law, FORCE_LAWS, ForceLaw,
+                   "force_law = {value!r}; valid names are {names} (or a ForceLaw)")

@@ -14,11 +14,12 @@ from typing import Any
 import numpy as np
 
 from pma_gym.model.friction import FRICTIONS
-from pma_gym.model.integrators import INTEGRATORS, resolve
+from pma_gym.model.integrators import INTEGRATORS
 from pma_gym.model.load import LOADS
 from pma_gym.model.muscle import THESIS_LAW, ForceLaw, elastic_force, pressure_rate, resolve_force_law
 from pma_gym.model.valve import VALVES
 from pma_gym.params import PMAParams
+from pma_gym.validation import resolve
 
 
 def net_force(load_force: Any, muscle_force: Any, z: Any, params: PMAParams) -> Any:
@@ -52,6 +53,11 @@ def equilibrium_pressure(z: Any, load_force: Any, params: PMAParams, force_law: 
     return force_law.equilibrium_pressure(z, load_force, params)
 
 
+def _part(kind: str, value: Any, registry: dict[str, Any]) -> Any:
+    """A model part by name, or a callable passed through."""
+    return resolve(value, registry, callable, f"unknown {kind} {{value!r}}; valid names are {{names}}")
+
+
 @dataclass(frozen=True)
 class Plant:
     """Valve + muscle + load + friction, integrated with a fixed step.
@@ -76,10 +82,10 @@ class Plant:
 
     def __post_init__(self) -> None:
         self._fns.update(
-            load=resolve("load", self.load, LOADS),
-            valve=resolve("valve", self.valve, VALVES),
-            friction=resolve("friction", self.friction, FRICTIONS),
-            integrator=resolve("integrator", self.integrator, INTEGRATORS),
+            load=_part("load", self.load, LOADS),
+            valve=_part("valve", self.valve, VALVES),
+            friction=_part("friction", self.friction, FRICTIONS),
+            integrator=_part("integrator", self.integrator, INTEGRATORS),
             law=resolve_force_law(self.force_law),
         )
 

@@ -40,22 +40,13 @@ from typing import Any
 
 import numpy as np
 
+from pma_gym.validation import check_nonnegative, is_number, resolve
+
 Generators = np.random.Generator | Sequence[np.random.Generator]
 
 #: what a sensor set gives: the measured output and pressure always; velocity and
 #: acceleration only where the rig is assumed to measure them (the ideal set)
 QUANTITIES = ("p", "y", "ydot", "yddot")
-
-
-def _check(name: str, value: Any, integer: bool = False) -> Any:
-    kinds = (int, np.integer) if integer else (int, float, np.number)
-    ok = not isinstance(value, bool) and isinstance(value, kinds)
-    if ok:
-        ok = math.isfinite(value) and value >= 0
-    if not ok:
-        what = "an integer >= 0 (samples)" if integer else "a finite number >= 0"
-        raise ValueError(f"Sensors.{name} = {value!r} is not allowed; it must be {what}")
-    return int(value) if integer else float(value)
 
 
 def quantize(x: np.ndarray, step: float) -> np.ndarray:
@@ -91,18 +82,19 @@ class Sensors:
 
     def __post_init__(self) -> None:
         for name in ("length_noise", "length_resolution", "pressure_noise", "pressure_resolution"):
-            object.__setattr__(self, name, _check(name, getattr(self, name)))
+            object.__setattr__(self, name, check_nonnegative(f"Sensors.{name}", getattr(self, name)))
         off = self.pressure_offset
-        if isinstance(off, bool) or not isinstance(off, (int, float, np.number)) or not math.isfinite(off):
+        if not (is_number(off) and math.isfinite(off)):
             raise ValueError(f"Sensors.pressure_offset = {off!r} Pa is not allowed; it must be finite")
         object.__setattr__(self, "pressure_offset", float(off))
-        object.__setattr__(self, "delay", _check("delay", self.delay, integer=True))
+        delay = check_nonnegative("Sensors.delay", self.delay, integer=True, note=" (samples)")
+        object.__setattr__(self, "delay", delay)
         if not isinstance(self.velocity, bool):
             raise ValueError(f"Sensors.velocity = {self.velocity!r} is not allowed; it must be True or False")
 
     @classmethod
-    def ideal(cls) -> Sensors:
-        """Exact readings of p, y, y' and y'' with no delay (the thesis; the default)."""
+    def ideal(cls, plant: str = "length") -> Sensors:
+        """Exact readings of p, y, y' and y'' with no delay (the thesis; the default), for any plant."""
         return cls()
 
     @classmethod
@@ -201,10 +193,6 @@ def get_sensors(sensors: str | Sensors | None, plant: str = "length") -> Sensors
     """A ``Sensors`` from a name of ``SENSOR_SETS``, the object itself or None (ideal)."""
     if sensors is None:
         return Sensors.ideal()
-    if isinstance(sensors, Sensors):
-        return sensors
-    if sensors == "ideal":
-        return Sensors.ideal()
-    if sensors == "realistic":
-        return Sensors.realistic(plant)
-    raise ValueError(f"sensors = {sensors!r}; valid names are {sorted(SENSOR_SETS)} (or a Sensors)")
+    return resolve(sensors, SENSOR_SETS, Sensors,
+                   "sensors = {value!r}; valid names are {names} (or a Sensors)",
+                   make=lambda factory: factory(plant))

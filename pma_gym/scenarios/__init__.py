@@ -35,6 +35,7 @@ from pma_gym.scenarios.training import (
     holding_pressure,
     make_sampler,
 )
+from pma_gym.validation import resolve
 
 SCENARIOS: dict[str, Scenario | Callable[[str], ScenarioSampler]] = {
     **THESIS_SCENARIOS,
@@ -51,15 +52,10 @@ DEFAULT_SCENARIOS = {
 
 def get_scenario(scenario: Any, plant: str) -> Scenario | ScenarioSampler:
     """Resolve a scenario name, ``Scenario`` or ``ScenarioSampler`` for the given plant kind."""
-    if isinstance(scenario, str):
-        if scenario not in SCENARIOS:
-            raise ValueError(f"unknown scenario {scenario!r}; valid names are {list(SCENARIOS)}")
-        entry = SCENARIOS[scenario]
-        scenario = entry if isinstance(entry, Scenario) else entry(plant)
-    if not isinstance(scenario, (Scenario, ScenarioSampler)):
-        raise ValueError(
-            f"scenario must be a name, a Scenario or a ScenarioSampler, got {scenario!r}"
-        )
+    scenario = resolve(scenario, SCENARIOS, (Scenario, ScenarioSampler),
+                       "unknown scenario {value!r}; valid names are {names}", names=list(SCENARIOS),
+                       make=lambda entry: entry if isinstance(entry, Scenario) else entry(plant),
+                       wrong_type="scenario must be a name, a Scenario or a ScenarioSampler, got {value!r}")
     if scenario.plant != plant:
         raise ValueError(
             f"scenario {scenario.name!r} is for the {scenario.plant!r} plant, not {plant!r}"

@@ -18,13 +18,10 @@ from pma_gym.model.plant import equilibrium_pressure
 from pma_gym.params import PARAM_NAMES, PMAParams
 from pma_gym.plants import PLANTS
 from pma_gym.references import Reference
+from pma_gym.validation import is_number
 
 #: the parameters a schedule may step (docs/model.md 3)
 SCHEDULABLE = ("ms", "ps", "T", "zdot_thr", "F_thr", "C", "K")
-
-
-def _is_number(value: Any) -> bool:
-    return isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, bool)
 
 
 @dataclass(frozen=True)
@@ -35,7 +32,7 @@ class ParamStep:
     changes: Mapping[str, float]
 
     def __post_init__(self) -> None:
-        if not (_is_number(self.t) and np.isfinite(self.t) and self.t >= 0):
+        if not (is_number(self.t) and np.isfinite(self.t) and self.t >= 0):
             raise ValueError(f"ParamStep.t = {self.t!r} s must be finite and >= 0")
         if not isinstance(self.changes, Mapping):
             raise ValueError(
@@ -47,7 +44,7 @@ class ParamStep:
                 f"ParamStep changes unknown parameter(s) {bad}; schedulable are {list(SCHEDULABLE)}"
             )
         for name, value in self.changes.items():
-            if not (_is_number(value) and np.isfinite(value)):
+            if not (is_number(value) and np.isfinite(value)):
                 raise ValueError(f"ParamStep.changes[{name!r}] = {value!r} must be a finite number")
 
 
@@ -82,7 +79,7 @@ class Scenario:
     def __post_init__(self) -> None:
         if self.plant not in PLANTS:
             raise ValueError(f"Scenario.plant = {self.plant!r}; valid plants are {list(PLANTS)}")
-        if not (_is_number(self.duration) and np.isfinite(self.duration) and self.duration > 0):
+        if not (is_number(self.duration) and np.isfinite(self.duration) and self.duration > 0):
             raise ValueError(f"Scenario.duration = {self.duration!r} s must be positive")
         if not isinstance(self.reference, Reference):
             raise ValueError(
@@ -155,7 +152,7 @@ def check_initial_length(z: Any, plant: str, params: PMAParams, what: str, force
     lo = float(np.max(z_lo))
     kind = PLANTS[plant]
     hi = float(np.min(kind.top_length(z_hi, params)))
-    if not (_is_number(z) and lo < z < hi):
+    if not (is_number(z) and lo < z < hi):
         raise ValueError(
             f"{what} = {z!r} m lies outside the working range of the {plant} plant "
             f"({lo:g}, {hi:g}) m, i.e. (z_min, {kind.edge_name(law.name)})"

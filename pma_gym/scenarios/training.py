@@ -19,7 +19,8 @@ from pma_gym.model.plant import Plant
 from pma_gym.params import ATM, PMAParams
 from pma_gym.plants import PLANTS, plant_kind
 from pma_gym.references import check_sine_ranges, random_smooth
-from pma_gym.scenarios.core import ParamStep, Scenario, ScenarioSampler, _is_number, check_initial_length
+from pma_gym.scenarios.core import ParamStep, Scenario, ScenarioSampler, check_initial_length
+from pma_gym.validation import is_number
 
 #: output range used by random references: metres (length) or radians (joint)
 REFERENCE_RANGE = {"length": (0.056, 0.072), "joint": (0.8, 1.3)}
@@ -48,7 +49,7 @@ class RandomScenario(ScenarioSampler):
     def __post_init__(self) -> None:
         if self.plant not in PLANTS:
             raise ValueError(f"RandomScenario.plant = {self.plant!r}; valid plants are {list(PLANTS)}")
-        if not (_is_number(self.duration) and np.isfinite(self.duration) and self.duration > 0):
+        if not (is_number(self.duration) and np.isfinite(self.duration) and self.duration > 0):
             raise ValueError(f"RandomScenario.duration = {self.duration!r} s must be positive and finite")
         if isinstance(self.max_steps, bool) or not isinstance(self.max_steps, (int, np.integer)) \
                 or self.max_steps < 0:
@@ -58,7 +59,7 @@ class RandomScenario(ScenarioSampler):
             if rng is None:
                 continue
             try:
-                ok = len(rng) == 2 and all(_is_number(v) and np.isfinite(v) for v in rng) and rng[0] <= rng[1]
+                ok = len(rng) == 2 and all(is_number(v) and np.isfinite(v) for v in rng) and rng[0] <= rng[1]
             except TypeError:
                 ok = False
             if not ok:
