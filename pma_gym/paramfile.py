@@ -7,8 +7,23 @@ One loader for every command that takes ``--params`` (``excite``, ``identify``, 
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 from pma_gym.params import PARAM_NAMES, PMAParams
+
+
+def read_yaml(path: str | Path, name: str, missing: str) -> Any:
+    """The YAML document in the file ``path``: FileNotFoundError(``missing``) where there is no such
+    file, a ValueError saying that ``name`` is not valid YAML and why where it does not parse."""
+    import yaml
+
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(missing)
+    try:
+        return yaml.safe_load(path.read_text())
+    except yaml.YAMLError as exc:
+        raise ValueError(f"{name} is not valid YAML: {exc}") from None
 
 
 def load_params(path: str | Path | None) -> dict[str, float]:
@@ -21,15 +36,8 @@ def load_params(path: str | Path | None) -> dict[str, float]:
     """
     if path is None:
         return {}
-    import yaml
-
-    path = Path(path)
-    if not path.is_file():
-        raise FileNotFoundError(f"parameter file {str(path)!r} does not exist")
-    try:
-        data = yaml.safe_load(path.read_text())
-    except yaml.YAMLError as exc:
-        raise ValueError(f"parameter file {str(path)!r} is not valid YAML: {exc}") from None
+    name = f"parameter file {str(Path(path))!r}"
+    data = read_yaml(path, name, f"{name} does not exist")
     if data is None:
         return {}
     if not isinstance(data, dict):

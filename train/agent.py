@@ -23,8 +23,8 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import yaml
 
+from pma_gym.paramfile import read_yaml
 from pma_gym.validation import steps_per_period
 from train.algos import RECURRENT, algo_class, stacks_before_normalising
 from train.norm import NormStats, load_pickle_stats, load_stats
@@ -40,12 +40,7 @@ POLICY_MODULE = {"ppo": "stable_baselines3.common.policies", "sac": "stable_base
 
 def load_config(folder: str | Path) -> dict:
     path = Path(folder) / "config.yml"
-    if not path.is_file():
-        raise FileNotFoundError(f"{path} not found: {folder!r} is not a `pma-gym train` output folder")
-    try:
-        cfg = yaml.safe_load(path.read_text())
-    except yaml.YAMLError as exc:
-        raise ValueError(f"{path} is not valid YAML: {exc}") from None
+    cfg = read_yaml(path, str(path), f"{path} not found: {folder!r} is not a `pma-gym train` output folder")
     missing = [k for k in ("algo", "env_id", "hyperparams") if not isinstance(cfg, dict) or k not in cfg]
     if missing:
         raise ValueError(f"{path} lacks {missing}: {str(folder)!r} is not a `pma-gym train` output folder")
