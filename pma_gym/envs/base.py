@@ -177,7 +177,7 @@ class PMAEnv(gym.Env):
             "ref": ref[1], "ref_output": ref[0], "params": dict(self._params_info), "stick": bool(stuck),
             "u": u, "friction": self.friction, "scenario": self.scenario.name,
         }
-        info[self.kind.output_key] = y  # "alpha" for the joint; for the length plant y is z itself
+        info.setdefault(self.kind.output_key, y)  # "alpha" for the joint; the length plant has "z"
         if not rig.ideal_valve:
             info["u_valve"] = u_plant
         if rig.measured:  # the policy sees the readings; info keeps the true state

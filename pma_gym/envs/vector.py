@@ -292,7 +292,7 @@ class PMAVectorEnv(VectorEnv):
             "params": self._params_dict(ix),
             "stick": stuck, "u": u.copy(), **self._names_dict(ix),
         }
-        info[self.kind.output_key] = y  # "alpha" for the joint; for the length plant y is z itself
+        info.setdefault(self.kind.output_key, y)  # "alpha" for the joint; the length plant has "z"
         for key in list(info):
             info["_" + key] = true
         ended = code != 0
