@@ -25,7 +25,7 @@ from typing import Any
 
 import numpy as np
 
-from pma_gym.model.load import LOADS, joint_external_force_rate
+from baselines.observer import StateEstimator, model_acceleration
 from pma_gym.model.muscle import (
     THESIS_LAW,
     ForceLaw,
@@ -33,16 +33,12 @@ from pma_gym.model.muscle import (
     muscle_volume_slope,
     resolve_force_law,
 )
-from pma_gym.model.plant import net_force, slip_acceleration
 from pma_gym.model.valve import physical_valve_voltage, thesis_flow_function
 from pma_gym.params import PMAParams
-from pma_gym.validation import check_positive
+from pma_gym.plants import PLANTS, plant_of_load
+from pma_gym.validation import check_choice, check_positive
 
-#: the loads the controller knows, by the plant kind of the envs ("length" -> vertical mass)
-PLANT_LOADS = {"length": "vertical", "joint": "joint", "vertical": "vertical"}
 KNOWLEDGE = ("oracle", "nominal")
-#: the info entries an observer-based controller reads: measured pressure [Pa] and output [m or rad]
-MEASURED_KEYS = ("p_meas", "y_meas")
 ACCELERATION = ("measured", "model")
 
 # smallest |d mdot / dU| (kg/(s V)) and |dV/dz| (m^2) used as divisors: where the valve gain
@@ -106,10 +102,9 @@ def required_mass_flow(
     else:
         gain = law.dforce_dp(p, z, params)
         psi4 = -law.dforce_dz(p, z, params) / ms * zdot - params.K / ms * zdot - params.C / ms * zddot
-    if load == "joint":
-        psi4 = psi4 + joint_external_force_rate(z, zdot, params) / ms
-    elif load != "vertical":
-        raise ValueError(f"load = {load!r}; valid loads are ['joint', 'vertical']")
+    load_rate = plant_of_load(load).load_force_rate  # a ValueError naming the valid loads
+    if load_rate is not None:
+        psi4 = psi4 + load_rate(z, zdot, params) / ms
     psi6 = gain / ms * psi3 + psi4
     gain = np.maximum(gain, _TINY_SLOPE)
     return (psi6 - nu) * ms * vol / (params.a7 * gain)
@@ -179,23 +174,6 @@ def flatness_voltage(
     return voltage_for_mass_flow(mdot, p, params, valve, u_max)
 
 
-def model_acceleration(p: Any, z: Any, zdot: Any, params: PMAParams, load: str = "vertical",
-                       force_law: str | ForceLaw = "thesis") -> Any:
-    """z'' reconstructed from the slip model (F_net - C*z')/ms (thesis 4.27), m/s^2.
-
-    Unlike the plant's own acceleration it is not zero in stick; docs/model.md 2 shows this lets the loop
-    lock in stick with a standing error.
-    """
-    f_muscle = resolve_force_law(force_law).force(p, z, params)
-    return slip_acceleration(net_force(LOADS[load](z, params), f_muscle, z, params), zdot, params)
-
-
-def _choice(name: str, value: Any, allowed: Sequence[str]) -> str:
-    if value not in allowed:
-        raise ValueError(f"{name} = {value!r} is not allowed; valid values are {list(allowed)}")
-    return value
-
-
 class FlatnessController:
     """The thesis' flatness-based controller on the policy protocol (``reset``, ``act``).
 
@@ -239,23 +217,21 @@ class FlatnessController:
         force_law: str | ForceLaw = "thesis",
         observer: Any = None,
     ) -> None:
-        self.plant = _choice("plant", plant, ("length", "joint"))
+        self.plant = check_choice("plant", plant, tuple(PLANTS))
         self.gains = gains_from_poles(poles)
         self.poles = tuple(poles)
-        self.knowledge = _choice("knowledge", knowledge, KNOWLEDGE)
-        self.acceleration = _choice("acceleration", acceleration, ACCELERATION)
+        self.knowledge = check_choice("knowledge", knowledge, KNOWLEDGE)
+        self.acceleration = check_choice("acceleration", acceleration, ACCELERATION)
         if params is not None and not isinstance(params, PMAParams):
             raise ValueError(f"params must be a PMAParams or None, got {params!r}")
         self.params = params or PMAParams()
         self.u_max = check_positive("u_max", u_max)
-        self.valve = _choice("valve", valve, tuple(VALVE_INVERSES))
+        self.valve = check_choice("valve", valve, tuple(VALVE_INVERSES))
         self.control_period = check_positive("control_period", control_period, allow_none=True)
         self.force_law = resolve_force_law(force_law)
         self._observer_spec = observer
         self._estimator: Any = None
         if observer is not None:
-            from baselines.observer import StateEstimator  # observer imports this module
-
             self._estimator = StateEstimator(observer, plant, self.force_law)
             self._estimator.dt = float(control_period or 1e-3)
         self._cached_dict: dict | None = None
@@ -264,7 +240,7 @@ class FlatnessController:
 
     @property
     def load(self) -> str:
-        return PLANT_LOADS[self.plant]
+        return PLANTS[self.plant].load
 
     def reset(self, env: Any = None) -> None:
         """Start an episode; with an env, adopt its plant kind, ``u_max`` and valve."""
@@ -276,12 +252,12 @@ class FlatnessController:
         env = getattr(env, "unwrapped", env)
         kind = getattr(env, "plant_kind", None)
         if kind is not None:
-            self.plant = _choice("env.plant_kind", kind, ("length", "joint"))
+            self.plant = check_choice("env.plant_kind", kind, tuple(PLANTS))
         if getattr(env, "u_max", None) is not None:
             self.u_max = float(env.u_max)
         valve = getattr(env, "valve", None)
         if isinstance(valve, str):
-            self.valve = _choice("env.valve", valve, tuple(VALVE_INVERSES))
+            self.valve = check_choice("env.valve", valve, tuple(VALVE_INVERSES))
         law = getattr(env, "force_law", None)
         if law is not None:
             self.force_law = resolve_force_law(law)

@@ -33,10 +33,26 @@ from typing import Any
 
 import numpy as np
 
-from baselines.flatness import MEASURED_KEYS, model_acceleration
-from pma_gym.model.load import joint_length
+from pma_gym.model.load import LOADS
 from pma_gym.model.muscle import ForceLaw, resolve_force_law
+from pma_gym.model.plant import net_force, slip_acceleration
 from pma_gym.params import PMAParams
+from pma_gym.plants import plant_kind
+from pma_gym.validation import check_positive, resolve
+
+#: the info entries an observer-based controller reads: measured pressure [Pa] and output [m or rad]
+MEASURED_KEYS = ("p_meas", "y_meas")
+
+
+def model_acceleration(p: Any, z: Any, zdot: Any, params: PMAParams, load: str = "vertical",
+                       force_law: str | ForceLaw = "thesis") -> Any:
+    """z'' reconstructed from the slip model (F_net - C*z')/ms (thesis 4.27), m/s^2.
+
+    Unlike the plant's own acceleration it is not zero in stick; docs/model.md 2 shows this lets the loop
+    lock in stick with a standing error.
+    """
+    f_muscle = resolve_force_law(force_law).force(p, z, params)
+    return slip_acceleration(net_force(LOADS[load](z, params), f_muscle, z, params), zdot, params)
 
 
 def chain_matrix(dt: float) -> np.ndarray:
@@ -57,13 +73,6 @@ def observer_gains(omega: float, dt: float) -> np.ndarray:
     eye = np.eye(3)
     phi = (a - lam * eye) @ (a - lam * eye) @ (a - lam * eye)
     return phi @ np.linalg.solve(obs, np.array([0.0, 0.0, 1.0]))
-
-
-def _positive(name: str, value: Any) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.number)) or not (
-            math.isfinite(value) and value > 0):
-        raise ValueError(f"{name} = {value!r} is not allowed; it must be a positive finite number")
-    return float(value)
 
 
 @dataclass
@@ -94,11 +103,11 @@ class Observer:
     def __post_init__(self) -> None:
         if self.kind not in OBSERVERS:
             raise ValueError(f"observer = {self.kind!r}; valid names are {sorted(OBSERVERS)}")
-        self.omega = _positive("Observer.omega", self.omega)
-        self.dt = _positive("Observer.dt", self.dt)
+        self.omega = check_positive("Observer.omega", self.omega)
+        self.dt = check_positive("Observer.dt", self.dt)
         if isinstance(self.delay, bool) or not isinstance(self.delay, (int, np.integer)) or self.delay < 0:
             raise ValueError(f"Observer.delay = {self.delay!r} is not allowed; it must be an integer >= 0")
-        if self.load not in ("vertical", "joint"):
+        if self.load not in LOADS:
             raise ValueError(f"Observer.load = {self.load!r}; valid loads are ['joint', 'vertical']")
         self.force_law: ForceLaw = resolve_force_law(self.force_law)
         self._a = chain_matrix(self.dt)
@@ -142,9 +151,8 @@ OBSERVERS = ("eso", "hgo")
 
 def get_observer(observer: str | Observer, **kwargs: Any) -> Observer:
     """An ``Observer`` from a name of ``OBSERVERS`` (with keyword settings) or the object itself."""
-    if isinstance(observer, Observer):
-        return observer
-    return Observer(kind=observer, **kwargs)
+    return resolve(observer, OBSERVERS, Observer, "observer = {value!r}; valid names are {names}",
+                   make=lambda name: Observer(kind=name, **kwargs))
 
 
 class StateEstimator:
@@ -183,10 +191,10 @@ class StateEstimator:
         except KeyError:
             raise ValueError(f"an observer needs the measured values {list(self.MEASURED_KEYS)} in info "
                              "(an env with sensors other than the ideal ones gives them)") from None
-        z = joint_length(y, params) if self.plant == "joint" else y
+        kind = plant_kind(self.plant)
+        z = kind.to_length(y, params)
         if self._observer is None:
-            load = "joint" if self.plant == "joint" else "vertical"
             self._observer = self.spec if isinstance(self.spec, Observer) else get_observer(
-                self.spec, dt=self.dt, delay=self.delay, load=load, force_law=self.force_law)
+                self.spec, dt=self.dt, delay=self.delay, load=kind.load, force_law=self.force_law)
             self._observer.reset(z.shape[0], z)
         return (p, *self._observer.update(z, p, params))

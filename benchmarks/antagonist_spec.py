@@ -19,8 +19,8 @@ import dataclasses
 import numpy as np
 
 from baselines.antagonist import AntagonistFlatness
+from pma_gym.antagonist_runs import Run, figures, simulate, spec_runs, step_run
 from pma_gym.model import antagonist as ant
-from pma_gym.model.antagonist_runs import Run, figures, simulate, spec_runs, step_run
 from pma_gym.model.muscle import pressure_rate
 from pma_gym.model.valve import VALVES
 from pma_gym.params import PMAParams

@@ -8,7 +8,6 @@ a batch of plants.
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from dataclasses import dataclass
 from typing import Any
@@ -279,25 +278,3 @@ class _Clamped(Reference):
 
     def bounds(self) -> tuple[float, float]:
         return self.low, self.high
-
-
-REFERENCES: dict[str, type[Reference]] = {
-    "constant": Constant,
-    "sinusoid": Sinusoid,
-    "smooth_step": SmoothStep,
-}
-
-
-def make_reference(name: str, **kwargs: Any) -> Reference:
-    """Build a reference by name (``constant``, ``sinusoid``, ``smooth_step``)."""
-    if name not in REFERENCES:
-        raise ValueError(f"unknown reference {name!r}; valid names are {sorted(REFERENCES)}")
-    cls = REFERENCES[name]
-    allowed = [f.name for f in dataclasses.fields(cls)]
-    unknown = sorted(set(kwargs) - set(allowed))
-    if unknown:
-        raise ValueError(f"reference {name!r} has no argument(s) {unknown}; valid are {allowed}")
-    try:
-        return cls(**kwargs)
-    except TypeError as exc:  # a required argument is missing
-        raise ValueError(f"reference {name!r}: {exc}; arguments are {allowed}") from None

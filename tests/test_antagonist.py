@@ -13,8 +13,8 @@ from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
 from baselines.antagonist import AntagonistFlatness, antagonist_voltages
+from pma_gym.antagonist_runs import BAR, figures, simulate, spec_runs
 from pma_gym.model import antagonist as ant
-from pma_gym.model.antagonist_runs import BAR, figures, simulate, spec_runs
 from pma_gym.params import PMAParams
 
 P = PMAParams()

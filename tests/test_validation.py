@@ -16,7 +16,7 @@ from pma_gym.envs import PMAJointEnv, PMALengthEnv
 from pma_gym.envs.vector import PMAVectorEnv
 from pma_gym.model.plant import Plant
 from pma_gym.params import PMAParams
-from pma_gym.references import Constant, Sinusoid, SmoothStep, make_reference, random_smooth
+from pma_gym.references import Constant, Sinusoid, SmoothStep, random_smooth
 from pma_gym.scenarios import ParamStep, RandomScenario, Scenario, get_scenario
 from pma_gym.validation import steps_per_period
 
@@ -153,21 +153,6 @@ def test_random_smooth_duration_not_positive():
 def test_random_smooth_negative_changes():
     with raises("random_smooth.n_changes", "-1", "integer >= 0"):
         random_smooth(np.random.default_rng(0), 0.06, 0.07, 9.0, n_changes=-1)
-
-
-def test_make_reference_unknown_name():
-    with raises("unknown reference", "'ramp'", "'constant'", "'sinusoid'", "'smooth_step'"):
-        make_reference("ramp", value=1.0)
-
-
-def test_make_reference_unknown_argument():
-    with raises("'sinusoid'", "['frequency']", "'offset'", "'amplitude'", "'omega'"):
-        make_reference("sinusoid", offset=0.06, amplitude=0.004, frequency=1.0)
-
-
-def test_make_reference_missing_argument():
-    with raises("'sinusoid'", "amplitude"):
-        make_reference("sinusoid", offset=0.06)
 
 
 # ---------------------------------------------------------------- ParamStep / Scenario
@@ -600,3 +585,21 @@ def test_steps_per_period_counts_whole_steps(period, dt, hold):
 def test_steps_per_period_refuses_a_period_that_is_no_whole_multiple(period):
     with raises("control_period", repr(period)):
         steps_per_period("control_period", period, 1e-3)
+
+
+# ---------------------------------------------------------------- the one resolver
+def test_resolve_takes_a_name_an_accepted_object_or_refuses_naming_the_valid_names():
+    from pma_gym.validation import resolve
+
+    registry = {"b": 2, "a": 1}
+    assert resolve("a", registry, int, "x = {value!r}; valid {names}") == 1
+    assert resolve(7, registry, int, "x = {value!r}; valid {names}") == 7  # accepted as it is
+    assert resolve("b", registry, int, "", make=lambda v: v * 10) == 20
+    assert resolve(len, registry, callable, "") is len
+    assert resolve("eso", ("eso", "hgo"), int, "") == "eso"  # a collection of names gives the name
+    with raises("x = 'c'; valid ['a', 'b']"):
+        resolve("c", registry, int, "x = {value!r}; valid {names}")
+    with raises("x = 'c'; valid ['b', 'a']"):
+        resolve("c", registry, int, "x = {value!r}; valid {names}", names=list(registry))
+    with raises("not a name: 2.5"):
+        resolve(2.5, registry, int, "x = {value!r}", wrong_type="not a name: {value!r}")

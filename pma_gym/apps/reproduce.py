@@ -102,10 +102,9 @@ def select(only: Sequence[str] | None) -> list[Experiment]:
 def simulate(key: str, valve: str = "thesis") -> Trajectory:
     """One closed-loop run of the oracle flatness controller (module-level: picklable)."""
     from baselines.flatness import FlatnessController
-    from pma_gym.envs import PMAJointEnv, PMALengthEnv
 
     scen = run_scenarios()[key]
-    env = (PMALengthEnv if scen.plant == "length" else PMAJointEnv)(scenario=scen, valve=valve)
+    env = PLANTS[scen.plant].env_class()(scenario=scen, valve=valve)
     from pma_gym.rollout import rollout
 
     return rollout(env, FlatnessController(plant=scen.plant, valve=valve))
@@ -126,7 +125,7 @@ def simulate_all(keys: Sequence[str], valve: str, jobs: int, progress: bool = Tr
         else:
             from concurrent.futures import as_completed
 
-            from pma_gym.apps.output import worker_pool
+            from pma_gym.output import worker_pool
 
             with worker_pool(jobs) as pool:
                 futures = {pool.submit(simulate, k, valve): k for k in keys}
@@ -394,9 +393,8 @@ def plot_experiment(exp: Experiment, trajs: dict[str, Trajectory], path: Path, d
 
     scen = run_scenarios()
     plant = scen[exp.runs[0]].plant
-    k = 1.0 if plant == "joint" else 1e3
-    unit = "rad" if plant == "joint" else "mm"
-    out_name = "angle alpha" if plant == "joint" else "length z"
+    kind = PLANTS[plant]
+    k, unit, out_name = kind.plot_scale, kind.plot_unit, kind.output_name
     fig, axes = plt.subplots(4, 1, figsize=(7.0, 8.5), sharex=True)
     for key in exp.runs:
         tr = trajs[key]
@@ -556,11 +554,11 @@ def reproduce(only: Sequence[str] | None = None, out: str | Path = DEFAULT_OUT, 
               command: str | None = None) -> dict[str, Any]:
     """Run the selected experiments and write figures, report and CSV into ``out``.
 
-    ``out`` is replaced as a whole once everything is written (``pma_gym.apps.output``): an
+    ``out`` is replaced as a whole once everything is written (``pma_gym.output``): an
     interrupted run leaves the previous folder as it was. Returns ``{"trajectories",
     "summaries", "claims", "files", "wall_time"}``.
     """
-    from pma_gym.apps.output import atomic_output_dir
+    from pma_gym.output import atomic_output_dir
 
     _check(valve, jobs, dpi)
     experiments = select(only)
@@ -646,7 +644,7 @@ def _command(args: argparse.Namespace, valve: str, out: str) -> str:
 
 
 def _handle(args: argparse.Namespace) -> int:
-    from pma_gym.apps.output import atomic_output_dir, plural
+    from pma_gym.output import atomic_output_dir, plural
 
     valves = ("thesis", "physical") if args.valve == "both" else (args.valve,)
     for valve in valves:

@@ -26,8 +26,7 @@ def start_state(settings: EnvSettings, plant: Plant, base: np.ndarray, table: np
     par = fast.par_columns(table[:, ix])
     z = d.z_init
     lo, hi = (np.broadcast_to(v, z.shape) for v in settings.law.lengths(par))
-    if settings.plant == "joint":
-        hi = np.minimum(hi, par.z0)
+    hi = settings.kind.top_length(hi, par)
     with np.errstate(all="ignore"):
         p = plant.equilibrium_pressure(z, par)
     bad = np.flatnonzero(~((lo < z) & (z < hi) & np.isfinite(p) & (p > 0)))

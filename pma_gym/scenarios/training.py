@@ -17,12 +17,12 @@ from typing import Any
 import numpy as np
 
 from pma_gym.model import fast
-from pma_gym.model.load import joint_length
 from pma_gym.model.plant import Plant
 from pma_gym.params import ATM, PMAParams
 from pma_gym.plants import PLANTS, plant_kind
 from pma_gym.references import SmoothTerms, check_sine_ranges, random_smooth_terms, smooth_draws
-from pma_gym.scenarios.core import ParamStep, Scenario, ScenarioSampler, _is_number, check_initial_length
+from pma_gym.scenarios.core import ParamStep, Scenario, ScenarioSampler, check_initial_length
+from pma_gym.validation import is_number
 
 #: Table 4.1, the parameters a drawn reference is mapped to lengths with (made once: it is checked)
 _TABLE = PMAParams()
@@ -54,7 +54,7 @@ class RandomScenario(ScenarioSampler):
     def __post_init__(self) -> None:
         if self.plant not in PLANTS:
             raise ValueError(f"RandomScenario.plant = {self.plant!r}; valid plants are {list(PLANTS)}")
-        if not (_is_number(self.duration) and np.isfinite(self.duration) and self.duration > 0):
+        if not (is_number(self.duration) and np.isfinite(self.duration) and self.duration > 0):
             raise ValueError(f"RandomScenario.duration = {self.duration!r} s must be positive and finite")
         if isinstance(self.max_steps, bool) or not isinstance(self.max_steps, (int, np.integer)) \
                 or self.max_steps < 0:
@@ -64,7 +64,7 @@ class RandomScenario(ScenarioSampler):
             if rng is None:
                 continue
             try:
-                ok = len(rng) == 2 and all(_is_number(v) and np.isfinite(v) for v in rng) and rng[0] <= rng[1]
+                ok = len(rng) == 2 and all(is_number(v) and np.isfinite(v) for v in rng) and rng[0] <= rng[1]
             except TypeError:
                 ok = False
             if not ok:
@@ -88,16 +88,17 @@ class RandomScenario(ScenarioSampler):
         check_sine_ranges(self.sine_amplitude, self.sine_frequency, "RandomScenario: ")
         if self.reference_range is not None:
             what = f"RandomScenario.reference_range = {self.reference_range!r}:"
+            kind = plant_kind(self.plant)
             for y in self.reference_range:
-                if self.plant == "joint" and not y > 0:
+                if kind.straightens and not y > 0:
                     raise ValueError(f"{what} joint angles must be positive (alpha = 0: straight joint)")
-                z = y if self.plant == "length" else float(joint_length(y, PMAParams()))
+                z = y if kind.output_is_length else float(kind.to_length(y, PMAParams()))
                 check_initial_length(z, self.plant, PMAParams(), f"{what} the length at {y!r}")
 
     @property
     def mass_range(self) -> tuple[float, float]:
         """The range of ``ms``, kg: ``mass`` or the plant's default."""
-        return self.mass or ((0.5, 1.5) if self.plant == "length" else (0.5, 1.0))
+        return self.mass or plant_kind(self.plant).train_mass
 
     def draw(self, rngs: Sequence[np.random.Generator]) -> EpisodeDraws:
         """New episodes as arrays, one row per generator (each row from its own generator, so an
@@ -129,7 +130,7 @@ class RandomScenario(ScenarioSampler):
         high = np.array([r[1] for r in ranges.values()])[which]
         value = low + (high - low) * u[:, 4 + 2 * n_steps:]
         y0 = ref.start()
-        z0 = y0 if self.plant == "length" else joint_length(y0, _TABLE)
+        z0 = plant_kind(self.plant).to_length(y0, _TABLE)
         return EpisodeDraws(self.name, self.plant, float(self.duration), params, ref, z0, t,
                             tuple(ranges), which, value)
 
@@ -185,7 +186,7 @@ def holding_pressures(plant: str, y: np.ndarray, ms: np.ndarray) -> np.ndarray:
     parameters Table 4.1's."""
     table = fast.param_table(_TABLE, len(ms), {"ms": ms})
     par = fast.par_columns(table[:, :, None])
-    z = y if plant == "length" else joint_length(y, par)
+    z = plant_kind(plant).to_length(y, par)
     pl = Plant(load=plant_kind(plant).load)
     return np.max(pl.equilibrium_pressure(z, par), axis=1)
 
