@@ -57,6 +57,9 @@ def _readonly(a: np.ndarray) -> np.ndarray:
     return a
 
 
+ALL = slice(None)  # every env: the index of the batched calls
+
+
 class PMAVectorEnv(VectorEnv):
     """N PMA plants of one kind (``plant="length"`` or ``"joint"``) as one vector env.
 
@@ -278,7 +281,7 @@ class PMAVectorEnv(VectorEnv):
             self._table_version += 1  # a drawn step may change any parameter
         return self._table_before
 
-    def _params_dict(self, ix: Any = slice(None)) -> dict[str, np.ndarray]:
+    def _params_dict(self, ix: Any = ALL) -> dict[str, np.ndarray]:
         """``info["params"]``: one array per parameter, with gymnasium's ``_name`` masks."""
         if not isinstance(ix, slice):
             true = np.ones(len(ix), dtype=bool)
