@@ -72,7 +72,11 @@ def test_zip_is_loaded_without_unpickling_and_acts_as_sb3s_own_load(tmp_path):
     with pytest.raises(Exception):  # noqa: B017 - control: SB3's plain load does run the pickled code
         PPO.load(folder / "best_model.zip", device="cpu")
     assert marker.exists()
-    ref = PPO.load(AGENT / "best_model.zip", device="cpu")
+    # SB3's own load of the policy; the spaces and the rollout leftovers beside it are handed in,
+    # since numpy 1 cannot unpickle what numpy 2 pickled there (the policy's weights are no pickle)
+    beside = {"observation_space": model.observation_space, "action_space": model.action_space,
+              "_last_obs": None, "_last_episode_starts": None, "_last_original_obs": None}
+    ref = PPO.load(AGENT / "best_model.zip", device="cpu", custom_objects=beside)
     obs = np.random.default_rng(0).normal(size=(64, 9)).astype(np.float32)
     got, want = (m.predict(obs, deterministic=True)[0] for m in (model, ref))
     np.testing.assert_array_equal(got, want)
