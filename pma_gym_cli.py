@@ -9,13 +9,16 @@ from __future__ import annotations
 import sys
 
 
-def _is_interrupt(exc: BaseException | None) -> bool:
-    """Whether a KeyboardInterrupt is ``exc`` or stands in its chain of causes (an import that
-    Ctrl-C broke may come out as an ImportError or SystemError with the interrupt as its cause)."""
+def is_interrupt(exc: BaseException | None, through: tuple[type, ...] = (BaseException,)) -> bool:
+    """Whether a KeyboardInterrupt is ``exc`` or stands in its chain of causes, followed through
+    exceptions of the types ``through`` only (an import that Ctrl-C broke may come out as an
+    ImportError or SystemError with the interrupt as its cause; a compiled call as a SystemError)."""
     seen: set[int] = set()
     while exc is not None and id(exc) not in seen:
         if isinstance(exc, KeyboardInterrupt):
             return True
+        if not isinstance(exc, through):
+            return False
         seen.add(id(exc))
         exc = exc.__cause__ or exc.__context__
     return False
@@ -25,7 +28,7 @@ def main() -> int:
     try:
         from pma_gym.apps.cli import main as run
     except BaseException as exc:
-        if not _is_interrupt(exc):
+        if not is_interrupt(exc):
             raise
         print("pma-gym: interrupted while starting; nothing was written", file=sys.stderr)
         return 130

@@ -7,7 +7,7 @@ Rows (``make_sb3_vec_env``, ``--envs`` plants, a ``--control-period`` agent step
 1. random voltages on the ``random`` training scenario: episodes end after a few agent steps
    (the plant leaves its working range), so this is mostly resets;
 2. zero voltage on a fixed scenario (``--fixed``): episodes run their full duration (9 s, 900
-   agent steps), so almost no resets: the step alone (the issue's "no resets" figure);
+   agent steps), so almost no resets: the step alone (the rate the resets are compared with);
 3. random voltages on ``--thesis`` (a fixed scenario whose episodes end): fixed-scenario resets;
 4. the ratio of row 1 to row 2;
 5. (unless ``--no-ppo``) SB3 PPO timesteps/s on ``random`` and on the fixed scenario, and their ratio.

@@ -10,6 +10,8 @@ import argparse
 import importlib
 import sys
 
+from pma_gym_cli import is_interrupt
+
 COMMANDS = (
     ("reproduce", "pma_gym.apps.reproduce"),
     ("train", "train.cli"),
@@ -36,15 +38,7 @@ def interrupted(exc: BaseException) -> bool:
     """Whether ``exc`` is Ctrl-C: a KeyboardInterrupt, or the SystemError a compiled (numba) call
     returns when the interrupt lands inside it ("returned a result with an exception set", the
     KeyboardInterrupt as its cause)."""
-    seen: set[int] = set()
-    while exc is not None and id(exc) not in seen:
-        if isinstance(exc, KeyboardInterrupt):
-            return True
-        if not isinstance(exc, SystemError):
-            return False
-        seen.add(id(exc))
-        exc = exc.__cause__ or exc.__context__
-    return False
+    return is_interrupt(exc, through=(SystemError,))
 
 
 def main(argv: list[str] | None = None) -> int:
