@@ -1,11 +1,12 @@
 """The ``pma-gym`` entry point, outside the package: a Ctrl-C while the package is still being
 imported (gymnasium, numba, numpy) gives the command's one line too, not a traceback.
 
-It imports nothing before its ``try``, so that no import of the package can escape it.
+It imports nothing of the package before its ``try``, so that no import of the package can escape it.
 """
 
 from __future__ import annotations
 
+import signal
 import sys
 
 
@@ -25,13 +26,25 @@ def is_interrupt(exc: BaseException | None, through: tuple[type, ...] = (BaseExc
 
 
 def main() -> int:
+    # The interrupt is noted by the handler itself: one that lands in an extension module's
+    # initialisation can come out as an ImportError with no KeyboardInterrupt in its chain.
+    caught: list[bool] = []
+
+    def on_sigint(signum: int, frame: object) -> None:
+        caught.append(True)
+        raise KeyboardInterrupt
+
+    previous = signal.default_int_handler  # Python's own, unless the handler below replaced it
     try:
+        previous = signal.signal(signal.SIGINT, on_sigint)
         from pma_gym.apps.cli import main as run
     except BaseException as exc:
-        if not is_interrupt(exc):
+        if not (caught or is_interrupt(exc)):
             raise
         print("pma-gym: interrupted while starting; nothing was written", file=sys.stderr)
         return 130
+    finally:
+        signal.signal(signal.SIGINT, previous)
     return run()
 
 
