@@ -2,10 +2,13 @@
 
 A ``Run`` is a reference for the angle, one for the mean gauge pressure p_bar (the co-contraction,
 mapped to the controller's output: sigma = 2 (p0 + p_bar), or the stiffness S that p_bar gives at
-rest at the run's starting angle), an optional step of the link's mass and inertia the controller
-is not told about, and the window its figures are taken over. ``simulate`` runs a list of them
-as one batch (one plant per run), starting each on its reference with the pressures of the flat
-parametrisation, sampling the controller every step and holding its voltages for the step.
+rest at the run's starting angle), the plant's parameters at the start and their steps (supply
+pressure, temperature, link mass, friction thresholds: the controller is not told), its joint
+friction law and the window its figures are taken over. ``simulate`` runs a list of them as one
+batch (one plant per run), starting each on its reference with the pressures of the flat
+parametrisation, sampling the controller every step and holding its voltages for the step. A run
+whose state leaves the muscles' working range (or is not finite) ends early: its state is held
+from then on and the time is recorded.
 
 The controller is any callable ``(state, theta_dd, theta_ref, y2_ref, params, joint) -> (u1, u2)``
 (``baselines.antagonist.AntagonistFlatness`` is one); ``theta_dd`` is the plant's own angular
@@ -15,8 +18,8 @@ acceleration (zero in stick) and ``params``/``joint`` the plant's current parame
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
-from dataclasses import dataclass
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field, fields
 from typing import Any
 
 import numpy as np
@@ -26,6 +29,8 @@ from pma_gym.params import PMAParams
 from pma_gym.references import Constant, Reference, Sinusoid, SmoothStep, Sum
 
 BAR = 1e5  # Pa
+PARAM_FIELDS = tuple(f.name for f in fields(PMAParams) if f.init)
+JOINT_FIELDS = tuple(f.name for f in fields(ant.AntagonistParams))
 
 
 @dataclass(frozen=True)
@@ -39,6 +44,31 @@ class Run:
     window: float = 0.0  # figures over [window, duration]
     mass_time: float = math.inf  # when the link's m and J are multiplied by mass_factor, s
     mass_factor: float = 1.0
+    params: Mapping[str, float] = field(default_factory=dict)  # PMAParams/AntagonistParams fields at t = 0
+    steps: tuple[tuple[float, Mapping[str, float]], ...] = ()  # (time [s], fields set from then on)
+    friction: str = "viscous"  # the joint's friction law, ant.JOINT_FRICTIONS
+    description: str = ""
+
+    def __post_init__(self) -> None:
+        if self.friction not in ant.JOINT_FRICTIONS:
+            raise ValueError(f"Run {self.name!r}: friction = {self.friction!r} is not allowed; "
+                             f"valid values are {list(ant.JOINT_FRICTIONS)}")
+        for changes in (self.params, *(c for _, c in self.steps)):
+            bad = sorted(set(changes) - set(PARAM_FIELDS) - set(JOINT_FIELDS))
+            if bad:
+                raise ValueError(f"Run {self.name!r} sets unknown parameter(s) {bad}; valid names are "
+                                 f"{sorted(PARAM_FIELDS + JOINT_FIELDS)}")
+        times = [t for t, _ in self.steps]
+        if times != sorted(times) or any(not (0.0 <= t < math.inf) for t in times):
+            raise ValueError(f"Run {self.name!r}: step times {times} must be finite, >= 0 and in order")
+
+    def changes_at(self, t: float) -> dict[str, float]:
+        """The parameter fields this run sets at time t (its start values, then its steps)."""
+        out = dict(self.params)
+        for when, changes in self.steps:
+            if t >= when - 1e-12:
+                out.update(changes)
+        return out
 
 
 def step_run(duration_s: float = 0.5, name: str = "step", total: float = 2.0) -> Run:
@@ -88,11 +118,13 @@ class Trace:
     slack: np.ndarray  # a tendon slack (its pull clamped at zero)
     pull: np.ndarray  # the smaller of the two pulls, N
     stiffness: np.ndarray  # S (J11), N m/rad
+    end: np.ndarray = None  # (runs,) time of each run's early end, s (inf: none)
 
     def window(self, i: int) -> np.ndarray:
         """Mask of the samples inside run i's window."""
         run = self.runs[i]
-        return (self.t >= run.window - 1e-12) & (self.t <= run.duration + 1e-12)
+        end = math.inf if self.end is None else self.end[i]
+        return (self.t >= run.window - 1e-12) & (self.t <= min(run.duration, end) + 1e-12)
 
 
 def references(runs: list[Run], t: np.ndarray, params: PMAParams, joint: ant.AntagonistParams,
@@ -108,36 +140,93 @@ def references(runs: list[Run], t: np.ndarray, params: PMAParams, joint: ant.Ant
     return theta, (s, slope * sigma1)
 
 
+def plant_parameters(runs: list[Run], t: float, params: PMAParams, joint: ant.AntagonistParams,
+                     friction: str | None = None) -> tuple[PMAParams, ant.AntagonistParams]:
+    """The plant's parameters of every run at time t, as arrays over the runs where they differ.
+
+    The runs' own settings and steps replace the fields of ``params``/``joint``; a mass step
+    (``mass_time``) then scales m and J. Under a batch that mixes friction laws (``friction``
+    None: each run's own), the viscous runs get zero Karnopp thresholds, which never stick.
+    """
+    changes = [r.changes_at(t) for r in runs]
+    n = len(runs)
+
+    def column(base: object, name: str) -> dict[str, np.ndarray]:
+        if not any(name in c for c in changes):
+            return {}
+        default = np.broadcast_to(np.asarray(getattr(base, name), dtype=float), (n,))
+        return {name: np.array([c.get(name, default[i]) for i, c in enumerate(changes)], dtype=float)}
+
+    par = {k: v for name in PARAM_FIELDS for k, v in column(params, name).items()}
+    jnt = {k: v for name in JOINT_FIELDS for k, v in column(joint, name).items()}
+    factor = np.array([r.mass_factor if t >= r.mass_time - 1e-12 else 1.0 for r in runs])
+    if np.any(factor != 1.0):
+        jnt["m"] = jnt.get("m", joint.m) * factor
+        jnt["J"] = jnt.get("J", joint.J) * factor
+    if friction is None and len({r.friction for r in runs}) > 1:
+        viscous = np.array([r.friction == "viscous" for r in runs])
+        for name in ("omega_thr", "tau_thr"):
+            jnt[name] = np.where(viscous, 0.0, jnt.get(name, getattr(joint, name)))
+    return (params.with_changes(**par) if par else params), (joint.with_changes(**jnt) if jnt else joint)
+
+
+def _active(runs: list[Run], t: float) -> tuple:
+    """Which of each run's steps have happened by time t: the plant changes when this does."""
+    return tuple((sum(t >= w - 1e-12 for w, _ in r.steps), t >= r.mass_time - 1e-12) for r in runs)
+
+
+def _batch_friction(runs: list[Run], friction: str | None) -> str:
+    if friction is not None:
+        return friction
+    return "karnopp" if any(r.friction == "karnopp" for r in runs) else "viscous"
+
+
+def _outside(theta: np.ndarray, omega: np.ndarray, p1: np.ndarray, p2: np.ndarray, params: PMAParams,
+             joint: ant.AntagonistParams) -> np.ndarray:
+    """Runs whose state left the muscles' branch or a finite, positive pressure (an early end)."""
+    lo, hi = ant.angle_range(params, joint)
+    finite = np.isfinite(theta) & np.isfinite(omega) & np.isfinite(p1) & np.isfinite(p2)
+    return ~finite | (theta < lo) | (theta > hi) | ~(p1 > 0) | ~(p2 > 0)
+
+
 def simulate(runs: list[Run], controller: Callable, params: PMAParams | None = None,
              joint: ant.AntagonistParams | None = None, output: str = "sigma", valve: str = "physical",
-             friction: str = "viscous", dt: float = 1e-3, substeps: int = 1) -> Trace:
+             friction: str | None = None, dt: float = 1e-3, substeps: int = 1) -> Trace:
     """Run every ``Run`` as one plant of a batch under ``controller`` for the longest duration.
 
     ``output`` names the co-contraction output the controller tracks (its reference is built
-    here); the plant always uses ``valve`` and ``friction`` as given.
+    here); the plant uses ``valve``, and ``friction`` for every run (None: each run's own law).
+    ``params``/``joint`` are the plant's parameters before each run's own settings.
     """
     params = params or PMAParams()
     joint = joint or ant.AntagonistParams()
+    law = _batch_friction(runs, friction)
     steps = int(round(max(r.duration for r in runs) / dt))
     t = np.arange(steps + 1) * dt
-    theta_ref, y2_ref = references(runs, t, params, joint, output)
+    plant_params, plant_joint = plant_parameters(runs, 0.0, params, joint, friction)
+    theta_ref, y2_ref = references(runs, t, plant_params, plant_joint, output)
     theta, omega = theta_ref[0][0], theta_ref[1][0]
-    p1, p2 = ant.flat_pressures(theta, omega, theta_ref[2][0], y2_ref[0][0], params, joint, output)
-    mass_time = np.array([r.mass_time for r in runs], dtype=float)
-    mass_factor = np.array([r.mass_factor for r in runs], dtype=float)
-    factor, plant_joint = np.ones(len(runs)), joint
+    p1, p2 = ant.flat_pressures(theta, omega, theta_ref[2][0], y2_ref[0][0], plant_params, plant_joint,
+                                output)
+    key = _active(runs, 0.0)
+    end = np.full(len(runs), math.inf)
     states, volts = [(theta, omega, p1, p2)], []
     for k in range(steps):
-        now = np.where(t[k] >= mass_time - 1e-12, mass_factor, 1.0)
-        if not np.array_equal(now, factor):  # the unannounced step of the link: a new plant joint
-            factor = now
-            plant_joint = joint.with_changes(m=joint.m * factor, J=joint.J * factor)
-        acc = ant.plant_acceleration(theta, omega, p1, p2, params, plant_joint, friction)
+        if _active(runs, t[k]) != key:  # a step of the plant's parameters, unknown to the controller
+            key = _active(runs, t[k])
+            plant_params, plant_joint = plant_parameters(runs, t[k], params, joint, friction)
+        acc = ant.plant_acceleration(theta, omega, p1, p2, plant_params, plant_joint, law)
         u1, u2 = controller((theta, omega, p1, p2), acc, tuple(x[k] for x in theta_ref),
-                            tuple(x[k] for x in y2_ref), params, plant_joint)
+                            tuple(x[k] for x in y2_ref), plant_params, plant_joint)
+        ended = np.isfinite(end)
+        u1, u2 = np.where(ended, 0.0, u1), np.where(ended, 0.0, u2)
         volts.append((u1, u2))
-        theta, omega, p1, p2 = ant.step(theta, omega, p1, p2, u1, u2, params, plant_joint, valve, friction,
-                                        dt, substeps)
+        new = ant.step(theta, omega, p1, p2, u1, u2, plant_params, plant_joint, valve, law, dt, substeps)
+        out = _outside(*new, plant_params, plant_joint) & ~ended
+        end = np.where(out, t[k + 1], end)
+        hold = np.isfinite(end)  # an ended run keeps its last state inside the range
+        theta, omega, p1, p2 = (np.where(hold, old, x)
+                                for old, x in zip((theta, omega, p1, p2), new, strict=True))
         states.append((theta, omega, p1, p2))
     theta, omega, p1, p2 = (np.array(x) for x in zip(*states, strict=True))
     u1, u2 = (np.array(x) for x in zip(*volts, strict=True))
@@ -145,16 +234,18 @@ def simulate(runs: list[Run], controller: Callable, params: PMAParams | None = N
     y2 = ant.co_contraction(theta, p1, p2, params, joint, output)
     stiff = ant.pressure_stiffness(theta, p1, p2, params, joint)
     return Trace(list(runs), t, theta, omega, p1, p2, theta_ref[0], y2, y2_ref[0], u1, u2, s1 | s2,
-                 np.minimum(t1, t2), stiff)
+                 np.minimum(t1, t2), stiff, end)
 
 
 def figures(trace: Trace, i: int, params: PMAParams | None = None, u_max: float = 5.0) -> dict[str, Any]:
     """Run i's figures: the angle error rms/max/final [mrad] and the largest co-contraction error
     [% of y2_d] over its window; over the whole run the pressure ranges [bar g], the voltage
     ranges [V], the steps with a saturated valve [%], the steps with a slack tendon, the smallest
-    pull [N], the ranges of S [N m/rad] and of the mean gauge pressure [bar g] and the peak angle
-    error [mrad]."""
-    w, run = trace.window(i), trace.t <= trace.runs[i].duration + 1e-12
+    pull [N], the ranges of S [N m/rad] and of the mean gauge pressure [bar g], the peak angle
+    error [mrad], the total variation of each voltage [V] and the time of an early end [s] (inf:
+    none; every figure stops there)."""
+    end = math.inf if trace.end is None else trace.end[i]
+    w, run = trace.window(i), trace.t <= min(trace.runs[i].duration, end) + 1e-12
     err = (trace.theta[:, i] - trace.theta_ref[:, i]) * 1e3
     u1, u2 = trace.u1[run[1:], i], trace.u2[run[1:], i]
     p0 = (params or PMAParams()).p0
@@ -173,4 +264,7 @@ def figures(trace: Trace, i: int, params: PMAParams | None = None, u_max: float 
         "slack": int(np.sum(trace.slack[run, i])), "pull": float(trace.pull[run, i].min()),
         "S": (float(trace.stiffness[run, i].min()), float(trace.stiffness[run, i].max())),
         "p_bar": bar_range((trace.p1 + trace.p2) / 2),
+        "tv_u1": float(np.sum(np.abs(np.diff(u1)))), "tv_u2": float(np.sum(np.abs(np.diff(u2)))),
+        "y2_rms": float(100 * np.sqrt(np.mean(y2e**2))),
+        "end": math.inf if trace.end is None else float(trace.end[i]),
     }

@@ -66,6 +66,12 @@ def pma_gym(*args: str) -> subprocess.CompletedProcess:
          ["pma-gym train: error:", "AFILE", "is a file"]),
         (["benchmark", "--quick", "--baselines", "pid", "--no-plots", "--out", "FOLDER"],
          ["pma-gym benchmark: error:", "FOLDER", "other files (no benchmark.md)"]),
+        (["antagonist", "--valve", "ideal"], ["error:", "'ideal'", "physical"]),
+        (["antagonist", "--runs", "some"], ["error:", "'some'", "required"]),
+        (["antagonist", "--dpi", "3000"], ["pma-gym antagonist: error:", "3000", "[50, 600]"]),
+        (["antagonist", "--out", "AFILE"], ["pma-gym antagonist: error:", "AFILE", "is a file"]),
+        (["antagonist", "--out", "FOLDER"],
+         ["pma-gym antagonist: error:", "FOLDER", "other files (no report.md)"]),
     ],
     ids=lambda v: " ".join(v) if isinstance(v, list) and all(isinstance(a, str) for a in v) else None,
 )
@@ -135,7 +141,7 @@ def test_defaults_write_under_the_ignored_out_folder():
     from pma_gym.apps.cli import build_parser
 
     parser = build_parser()
-    outs = [parser.parse_args(["reproduce"]).out, parser.parse_args(["benchmark"]).out]
+    outs = [parser.parse_args([c]).out for c in ("reproduce", "benchmark", "antagonist")]
     script = open(os.path.join(ROOT, "scripts", "train_all.sh")).read()
     outs.append(script.split("OUT=${OUT:-", 1)[1].split("}", 1)[0])
     for out in outs:

@@ -30,3 +30,11 @@ def test_identify_help_gives_the_default_fit_list():
     text = _help("identify")
     default = build_parser().parse_args(["identify", "x.csv"]).fit
     assert f"(default {default})" in text
+
+
+def test_antagonist_help_names_its_runs_and_defaults():
+    text = _help("antagonist")
+    args = build_parser().parse_args(["antagonist"])
+    assert f"(default {args.out})" in text and f"(default {args.valve})" in text
+    assert f"default {args.runs})" in text and "angle-first rule" in text
+    assert "Exits 1 if a check fails" in text

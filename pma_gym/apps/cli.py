@@ -19,6 +19,7 @@ COMMANDS = (
     ("excite", "pma_gym.apps.identify"),
     ("identify", "pma_gym.apps.identify"),
     ("sweep", "train.sweep"),
+    ("antagonist", "pma_gym.apps.antagonist"),
 )
 
 
