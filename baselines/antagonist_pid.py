@@ -27,7 +27,7 @@ from pma_gym.params import PMAParams
 from pma_gym.validation import check_positive
 
 #: gains of the search in ``benchmarks/antagonist_pid_tune.py`` (docs/model.md 11.9)
-TUNED = {"kp": 1.5e7, "ki": 4.8e9, "kd": 7.5e5, "km": 5.0, "kv": 1.0e-3}
+TUNED = {"kp": 1.8e7, "ki": 5.76e9, "kd": 7.2e5, "km": 5.0, "kv": 1.0e-3}
 
 
 @dataclass

@@ -28,7 +28,8 @@ def controllers() -> dict:
 def table() -> list[str]:
     """The Markdown table: one row per run and controller."""
     runs = list(ANTAGONIST_RUNS.values())
-    out = ["| run | controller | rms / peak [mrad] | co-contraction [%] | TV u1 / u2 [V] | early end |",
+    out = ["| run | controller | rms / peak [mrad] | largest co-contraction error [%] | TV u1 / u2 [V] "
+           "| early end |",
            "|---|---|---|---|---|---|"]
     results = {name: simulate(runs, make()) for name, make in controllers().items()}
     for i, run in enumerate(runs):

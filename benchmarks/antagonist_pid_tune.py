@@ -20,10 +20,10 @@ from pma_gym.antagonist_runs import figures, simulate
 from pma_gym.scenarios.antagonist import ANTAGONIST_RUNS
 
 TUNING_RUNS = ("antagonist-step", "antagonist-sine", "antagonist-mass", "antagonist-cocon", "antagonist-fast")
-# the last of five rounds (this one 27 candidates), each centred on the best of the one before
+# the last of six rounds (this one 36 candidates), each centred on the best of the one before
 # (from kp 4e5 ... 2.5e6, kd/kp 0.04 ... 0.08, ki/kp 4 ... 20, kv 1e-4 ... 3e-4; kp 4e7 and kv 2e-3
 # did worse)
-GRID = {"kp": (1.2e7, 1.5e7, 1.8e7), "kd_ratio": (0.05, 0.06, 0.07), "ki_ratio": (160.0, 320.0, 640.0),
+GRID = {"kp": (1.2e7, 1.5e7, 1.8e7), "kd_ratio": (0.03, 0.04, 0.05, 0.06), "ki_ratio": (160.0, 320.0, 640.0),
         "kv": (1e-3,)}
 
 

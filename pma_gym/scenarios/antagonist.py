@@ -20,7 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from pma_gym.antagonist_runs import BAR, Run, spec_runs, step_run
+from pma_gym.antagonist_runs import BAR, Run, spec_runs
 from pma_gym.model import antagonist as ant
 from pma_gym.params import ATM, PMAParams
 from pma_gym.references import Constant, Reference, Sinusoid, SmoothStep, Sum
@@ -154,4 +154,4 @@ def sample_run(rng: np.random.Generator, duration: float = 4.0, params: PMAParam
     raise ValueError(f"no feasible run in {tries} draws; widen the supply pressure or narrow SAMPLER_RANGES")
 
 
-__all__ = ["ANTAGONIST_RUNS", "SAMPLER_RANGES", "antagonist_run", "sample_run", "step_run"]
+__all__ = ["ANTAGONIST_RUNS", "SAMPLER_RANGES", "antagonist_run", "sample_run"]
