@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import argparse
 import shlex
-import sys
 import time
 from pathlib import Path
 from typing import Any
@@ -103,8 +102,8 @@ def _handle(args: argparse.Namespace) -> int:
     start = time.perf_counter()
     with atomic_output_dir(args.out, MARKER, OWNED) as tmp:
         lines, sigma, checks = report(args.valve, args.runs, not args.no_stiffness)
-        command = shlex.join(["pma-gym", *sys.argv[2:]] if sys.argv[1:2] == ["antagonist"] else
-                             ["pma-gym", "antagonist", "--out", str(args.out)])
+        command = shlex.join(["pma-gym", "antagonist", "--out", str(args.out), "--valve", args.valve,
+                              "--runs", args.runs, *(["--no-stiffness"] if args.no_stiffness else [])])
         head = ["# Antagonistic joint: reference runs", "", f"Command: `{command}`", "",
                 "![step](fig_step.png)", ""]
         (tmp / MARKER).write_text("\n".join(head + lines) + "\n")
