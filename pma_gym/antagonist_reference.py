@@ -23,6 +23,7 @@ from pma_gym.model import antagonist as ant
 from pma_gym.model.muscle import pressure_rate
 from pma_gym.model.valve import VALVES
 from pma_gym.params import PMAParams
+from pma_gym.scenarios.antagonist import ANTAGONIST_RUNS
 
 #: the prototype's standing error (J23) of the mass run with the model theta'', mrad
 PROTOTYPE_STANDING_ERROR = -68.1
@@ -196,6 +197,12 @@ def static_lines(params: PMAParams, joint: ant.AntagonistParams) -> list[str]:
         outside = 100 * np.mean((need > hi) | (need < lo))
         out.append(f"step in {d:.2f} s: needs {need.min():.3f} .. {need.max():.3f} N m; "
               f"outside the authority at 0.8 bar g in {outside:.1f} % of the run")
+    fast = ANTAGONIST_RUNS["antagonist-fast"]  # the catalogue's move near the torque limit
+    th, th1, th2, _ = fast.theta(t)
+    need = joint.J * th2 + joint.b * th1 + ant.gravity_torque(th, params, joint)
+    lo, hi = ant.torque_authority(th, 2 * (p0 + fast.p_bar(t)[0]), params, joint)
+    share = np.max(np.maximum(need / hi, need / lo))  # lo < 0 < hi at every angle of the move
+    out.append(f"{fast.name}: needs up to {share:.2f} of the torque authority")
     out += feasibility_map(params, joint)
     cells = []
     for g in (0.02, 0.2, 2.0):  # |p'| at z_n, at rest, 5 V: how fast each valve moves a muscle

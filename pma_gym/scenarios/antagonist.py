@@ -71,7 +71,7 @@ def _catalogue() -> dict[str, Run]:
     add("cocon", spec["cocon"],
         "0.5 rad held; mean pressure 0.4 -> 1.4 bar g at 0.5 s (over 0.3 s), back at 2 s; 3 s")
     add("fast", Run("", 2.0, SmoothStep(-0.4, 0.8, 0.25, 0.22), Constant(1.0 * BAR)),
-        "theta -0.4 -> 0.8 rad in 0.22 s at 1.0 bar g: about 0.83 of the torque authority")
+        "theta -0.4 -> 0.8 rad in 0.22 s at 1.0 bar g: up to 0.83 of the torque authority")
     return out
 
 
