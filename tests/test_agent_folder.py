@@ -97,7 +97,11 @@ def test_json_statistics_normalise_as_vecnormalize_does(tmp_path):
     obs = np.random.default_rng(2).normal(size=(32, 3)) * 3
     want = vn.normalize_obs(obs)  # SB3's own normalisation
     for st in (load_stats(tmp_path / "s.json"), load_pickle_stats(tmp_path / "s.pkl")):
-        np.testing.assert_allclose(st.normalize(obs), want, rtol=1e-6, atol=1e-6)
+        restored = st.vec_normalize(DummyVecEnv([lambda: gym.make("Pendulum-v1")]))
+        np.testing.assert_array_equal(restored.normalize_obs(obs), want)  # the numbers round-trip exactly
+        restored.reset()
+        restored.step(np.zeros((1, 1)))
+        np.testing.assert_array_equal(restored.obs_rms.mean, vn.obs_rms.mean)  # it does not train
     assert np.any(np.abs(want) == 2.0)  # the clip was exercised
 
 

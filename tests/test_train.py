@@ -127,11 +127,14 @@ def _acts_as_in_training(pol):
     """The residual agent's outputs on thesis-7: the training-side wrapper env (actions from the same
     network and normalisation) against the benchmark-side 1 ms env with the policy holding its
     correction."""
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
     env = make_env("pma_gym/PMAJoint-v0", "thesis-7", 0.01, pol.residual)
+    norm = pol.norm.vec_normalize(DummyVecEnv([lambda: env]))  # the training's VecNormalize, restored
     obs, _ = env.reset(seed=0)
     ys = []
     for _ in range(100):
-        a, _ = pol.model.predict(pol._normalize(obs), deterministic=True)
+        a, _ = pol.model.predict(norm.normalize_obs(obs), deterministic=True)
         obs, _, te, tr, info = env.step(a)
         ys.append(info["y"])
         if te or tr:

@@ -3,7 +3,7 @@
 ``AgentPolicy(DIR)`` runs in any PMA env whose step divides the agent's control period (the
 benchmark uses 1 ms): it asks the network for an action every ``control_period`` seconds and
 holds it in between. Residual agents recompute the nominal flatness voltage at every env step and
-add the held correction, exactly as ``train.wrappers.ResidualWrapper`` did in training.
+add the held correction through the ``train.residual.ResidualStep`` that training stepped with.
 
 Trust: an agent folder is loaded without unpickling anything. The SB3 zip's entries that SB3
 would cloudpickle (spaces, policy class, schedules, buffers) are rebuilt from its readable JSON
@@ -28,7 +28,7 @@ from pma_gym.paramfile import read_yaml
 from pma_gym.validation import steps_per_period
 from train.algos import RECURRENT, algo_class, stacks_before_normalising
 from train.norm import NormStats, load_pickle_stats, load_stats
-from train.residual import NominalVoltages, ResidualRule, nominal_controller
+from train.residual import NominalVoltages, ResidualRule, ResidualStep, nominal_controller
 
 WHICH = ("best", "final")
 #: module of the policy class each algorithm saves (``policy_class`` in the zip's JSON)
@@ -166,8 +166,53 @@ def load_model(path: str | Path, algo: str, config: dict) -> Any:
                          f"{type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''}") from None
 
 
+def _feed_class() -> type:
+    """``Feed``: a ``VecEnv`` of one env that shows the agent the observation it is given, so that
+    SB3's own ``VecFrameStack`` and ``VecNormalize`` can wrap it as they wrapped the training envs."""
+    from gymnasium.spaces import Box
+    from stable_baselines3.common.vec_env import VecEnv
+
+    class Feed(VecEnv):
+        def __init__(self, size: int) -> None:
+            super().__init__(1, Box(-np.inf, np.inf, (size,), dtype=np.float32),
+                             Box(-1.0, 1.0, (1,), dtype=np.float32))
+            self.obs = np.zeros((1, size), dtype=np.float32)
+
+        def reset(self) -> np.ndarray:
+            return self.obs
+
+        def step_async(self, actions: np.ndarray) -> None:
+            pass
+
+        def step_wait(self) -> tuple:
+            return self.obs, np.zeros(1, dtype=np.float32), np.zeros(1, dtype=bool), [{}]
+
+        def close(self) -> None:
+            pass
+
+        def get_attr(self, attr_name: str, indices: Any = None) -> list:
+            if attr_name == "render_mode":  # asked by VecEnv.__init__
+                return [None]
+            raise AttributeError(attr_name)
+
+        def set_attr(self, attr_name: str, value: Any, indices: Any = None) -> None:
+            raise AttributeError(attr_name)
+
+        def env_method(self, method_name: str, *args: Any, indices: Any = None, **kwargs: Any) -> list:
+            raise AttributeError(method_name)
+
+        def env_is_wrapped(self, wrapper_class: type, indices: Any = None) -> list[bool]:
+            return [False]
+
+    return Feed
+
+
 class AgentPolicy:
     """Policy protocol over a saved SB3 agent (deterministic actions).
+
+    The network sees its observations through the SB3 wrappers it was trained under, in the
+    training's order (``train.algos.stacks_before_normalising``): ``VecFrameStack`` (``frame_stack``)
+    and ``VecNormalize`` with the folder's saved statistics, over a one-env feed.
 
     Args:
         folder: the training output folder (``config.yml``, ``model.zip`` / ``best_model.zip``,
@@ -180,6 +225,7 @@ class AgentPolicy:
 
     def __init__(self, folder: str | Path, which: str = "best", trust_pickle: bool = False) -> None:
         import torch
+        from stable_baselines3.common.vec_env import VecFrameStack
 
         torch.set_num_threads(1)
         self.folder = Path(folder)
@@ -192,70 +238,67 @@ class AgentPolicy:
         self.which = "best" if model_path.stem == "best_model" else "final"
         self.model = load_model(model_path, self.algo, self.config)
         shape = self.model.observation_space.shape
-        stack = int(hp.get("frame_stack") or 1)  # the model sees that many observations side by side
+        self.frame_stack = int(hp.get("frame_stack") or 1)  # the model sees that many observations at once
         # the statistics cover the whole stack or one observation, as in training
-        self._stack_first = stacks_before_normalising(self.algo, stack)
-        frames = 1 if self._stack_first else stack  # model inputs per entry of the statistics
+        stack_first = stacks_before_normalising(self.algo, self.frame_stack)
+        frames = 1 if stack_first else self.frame_stack  # model inputs per entry of the statistics
         if self.norm is not None and self.norm.norm_obs \
                 and self.norm.obs_mean.shape[-1] * frames != shape[-1]:
             raise ValueError(f"{self.folder}: the normalisation statistics are for observations of shape "
                              f"{self.norm.obs_mean.shape}, the model takes {shape}")
+        self._feed = _feed_class()(shape[-1] // self.frame_stack)
+        self._view = self._feed
+        for layer in (("stack", "norm") if stack_first else ("norm", "stack")):
+            if layer == "stack" and self.frame_stack > 1:
+                self._view = VecFrameStack(self._view, self.frame_stack)
+            elif layer == "norm" and self.norm is not None:
+                self._view = self.norm.vec_normalize(self._view)
         self.name = f"{self.algo}{'-residual' if self.residual else ''}"
         self._ctrl = None
         if self.residual:
             self.rule = ResidualRule.from_config(self.residual)
             self._ctrl = NominalVoltages(nominal_controller(self.config.get("plant", "joint"),
                                                             self.residual.get("nominal")), self.rule)
-        self._hold, self._k, self._a, self._c = 1, 0, 0.0, 0.0
-        self.frame_stack = int(hp.get("frame_stack") or 1)  # as VecFrameStack: zeros, newest last
+        self._hold, self._k, self._a = 1, 0, 0.0
+        self._step: ResidualStep | None = None
         self.recurrent = self.algo in RECURRENT
-        self._stack: np.ndarray | None = None
         self._state, self._start = None, True
 
-    def _normalize(self, obs: np.ndarray) -> np.ndarray:
-        return obs if self.norm is None else self.norm.normalize(obs)
-
-    def _memory(self, x: np.ndarray) -> np.ndarray:
-        """The frame stack (``frame_stack`` > 1) of the observation (normalised first or not: __init__)."""
-        if self.frame_stack == 1:
-            return x
-        if self._stack is None:
-            self._stack = np.zeros(x.size * self.frame_stack, dtype=np.float32)
-        self._stack = np.roll(self._stack, -x.size)
-        self._stack[-x.size:] = x
-        return self._stack.copy()
+    def _observe(self, x: np.ndarray) -> np.ndarray:
+        """The network's input for the agent's observation ``x``: stacked and normalised by SB3."""
+        self._feed.obs = x.reshape(1, -1)
+        view = self._view.reset() if self._start else self._view.step(np.zeros((1, 1), dtype=np.float32))[0]
+        return view[0]
 
     def reset(self, env: Any = None) -> None:
-        self._k, self._a, self._c = 0, 0.0, 0.0
-        self._stack, self._state, self._start = None, None, True
+        self._k, self._a = 0, 0.0
+        self._state, self._start = None, True
         env = getattr(env, "unwrapped", env)
         self.u_max = float(getattr(env, "u_max", 5.0))
-        dt = self._dt = float(getattr(env, "dt", 1e-3))
+        dt = float(getattr(env, "dt", 1e-3))
         self._hold = steps_per_period(f"agent {self.folder}: control_period", self.control_period, dt)
         if self._ctrl is not None:
             self._ctrl.reset(env)
+            self._step = ResidualStep(self.rule, 1, self.u_max, self._hold, dt)
 
     def act(self, obs: np.ndarray, info: dict) -> np.ndarray:
         obs = np.asarray(obs, dtype=np.float32)
-        u_nom, du = 0.0, 0.0
-        if self._ctrl is not None:  # as ResidualWrapper._augment
+        if self._step is not None:  # the nominal voltages of every env step, as in training
             u_nom, du = self._ctrl.act(obs, info)
         if self._k % self._hold == 0:
-            x = obs if self._ctrl is None else \
-                np.append(obs, self.rule.extra_obs(u_nom, self._c, self.u_max, du)).astype(np.float32)
-            x = self._normalize(self._memory(x)) if self._stack_first else self._memory(self._normalize(x))
+            x = obs if self._step is None else self._step.observe(obs[None], u_nom, du)[0]
+            x = self._observe(x)
             if self.recurrent:  # the LSTM state carries over between agent steps
                 action, self._state = self.model.predict(x, state=self._state, deterministic=True,
                                                          episode_start=np.array([self._start]))
-                self._start = False
             else:
                 action, _ = self.model.predict(x, deterministic=True)
+            self._start = False
             self._a = float(np.clip(np.asarray(action).reshape(-1)[0], -1.0, 1.0))
-            if self._ctrl is not None:
-                self._c = float(self.rule.next_correction(self._c, self._a, self._hold * self._dt))
+            if self._step is not None:
+                self._step.act(self._a)
         self._k += 1
-        if self._ctrl is not None:
-            u = float(self.rule.voltage(u_nom, self._c, du))
-        else:
-            u = self._a * self.u_max  # RescaleAction([-1, 1] -> [-u_max, u_max]) is linear
-        return np.array([np.clip(u, -self.u_max, self.u_max)], dtype=np.float32)
+        if self._step is not None:
+            return self._step.voltage(u_nom, du)
+        # RescaleAction([-1, 1] -> [-u_max, u_max]) is linear
+        return np.array([np.clip(self._a * self.u_max, -self.u_max, self.u_max)], dtype=np.float32)

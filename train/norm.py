@@ -25,7 +25,7 @@ FORMAT = "pma_gym vecnormalize 1"
 
 @dataclass(frozen=True)
 class NormStats:
-    """What ``AgentPolicy`` needs of a VecNormalize: z = clip((obs - mean) / sqrt(var + eps))."""
+    """The saved numbers of a VecNormalize (``vec_normalize`` puts them back into one)."""
 
     norm_obs: bool
     obs_mean: np.ndarray
@@ -40,11 +40,20 @@ class NormStats:
     clip_reward: float = 10.0
     gamma: float = 0.99
 
-    def normalize(self, obs: np.ndarray) -> np.ndarray:
-        if not self.norm_obs:
-            return obs
-        z = (obs - self.obs_mean) / np.sqrt(self.obs_var + self.epsilon)
-        return np.clip(z, -self.clip_obs, self.clip_obs).astype(np.float32)
+    def vec_normalize(self, venv: Any) -> Any:
+        """SB3's ``VecNormalize`` over ``venv`` holding these statistics, not training (its
+        ``normalize_obs`` is what the agent saw in training); built without unpickling."""
+        from stable_baselines3.common.running_mean_std import RunningMeanStd
+        from stable_baselines3.common.vec_env import VecNormalize
+
+        vn = VecNormalize(venv, training=False, norm_obs=self.norm_obs, norm_reward=self.norm_reward,
+                          clip_obs=self.clip_obs, clip_reward=self.clip_reward, gamma=self.gamma,
+                          epsilon=self.epsilon)
+        vn.obs_rms = RunningMeanStd(shape=self.obs_mean.shape)
+        vn.obs_rms.mean, vn.obs_rms.var, vn.obs_rms.count = self.obs_mean, self.obs_var, self.obs_count
+        vn.ret_rms = RunningMeanStd(shape=())
+        vn.ret_rms.mean, vn.ret_rms.var, vn.ret_rms.count = self.ret_mean, self.ret_var, self.ret_count
+        return vn
 
 
 def stats_dict(vn: Any) -> dict:

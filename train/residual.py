@@ -3,7 +3,8 @@
 A residual agent adds a correction ``c`` [V] to the voltage of the nominal flatness controller,
 U = clip(U_nominal + c, +-u_max). The controller acts at the plant's 1 ms step; the agent acts once
 per control period and its correction is held in between. ``ResidualRule`` says how an action
-a in [-1, 1] sets the correction, and is the one rule used in training (``train.residual_vec``,
+a in [-1, 1] sets the correction; ``ResidualStep`` holds it over the control period and charges
+it in the reward, batch-first. Both are the ones used in training (``train.residual_vec``,
 ``train.wrappers.ResidualWrapper`` on single envs) and at benchmark time (``train.agent``):
 
 * ``rate`` absent: the action is the correction, c = scale * a; with a
@@ -204,3 +205,59 @@ class NominalVoltages:
         if self.basis is None:
             return u, 0.0
         return u, nominal_voltage(self.basis.act_batch(obs, info).reshape(-1), self.u_max) - u
+
+
+class ResidualStep:
+    """The residual agent's step over N plants, batch-first (one plant is N = 1): the held
+    correction, the voltages it gives and the charges of the training reward. The training
+    wrapper, the batched residual env and the saved agent's policy all step through it.
+
+    One agent step is ``act(a)`` (the correction for the next ``hold`` plant steps), then at each
+    plant step ``voltage(u_nom, du)`` (the voltage applied, from that step's nominal voltages) and
+    finally ``reward(mean)``. ``end(rows)``: those plants' episodes ended (at a reset, or inside
+    the hold of a batch): no correction, and until the next ``act`` their voltages count in no
+    charge, so that the next episode's first voltage is free of the total-variation charge.
+    """
+
+    def __init__(self, rule: ResidualRule, n: int, u_max: float, hold: int, dt: float) -> None:
+        self.rule, self.u_max, self.hold = rule, float(u_max), int(hold)
+        self.period = self.hold * float(dt)
+        self.c = np.zeros(n)  # the held correction [V]
+        self.u_last = np.full(n, np.nan)  # the last U applied (NaN at an episode's start)
+        self.charge = np.zeros(n)  # the change charge of the current agent step
+        self.tv = np.zeros(n)  # the total variation of U [V] over the current agent step
+        self.live = np.zeros(n, dtype=bool)  # in the episode the current agent step started in
+
+    def end(self, rows: Any = slice(None)) -> None:
+        """The episodes of plants ``rows`` (an index or mask) ended; the next one starts afresh."""
+        self.c[rows] = 0.0
+        self.u_last[rows] = np.nan
+        self.live[rows] = False
+
+    def observe(self, obs: np.ndarray, u_nom: Any, du: Any, rows: Any = slice(None)) -> np.ndarray:
+        """The agent's observations (N, n_obs + n_extra) of plants ``rows``: the plant's with the
+        rule's entries at the held correction appended."""
+        extra = self.rule.extra_obs(u_nom, self.c[rows], self.u_max, du)
+        return np.column_stack([obs, *extra]).astype(np.float32)
+
+    def act(self, a: Any) -> None:
+        """The correction for the next agent step from the actions ``a`` (N values in [-1, 1])."""
+        c = self.rule.next_correction(self.c, np.asarray(a, dtype=float).reshape(self.c.shape), self.period)
+        self.charge = self.rule.change_charge(self.c, c)
+        self.c = c
+        self.tv = np.zeros_like(self.c)
+        self.live[:] = True
+
+    def voltage(self, u_nom: Any, du: Any = 0.0) -> np.ndarray:
+        """The voltages (N,) applied at one plant step (float32, as the env's action space holds
+        them), counted into the step's total variation."""
+        u = np.clip(self.rule.voltage(u_nom, self.c, du), -self.u_max, self.u_max).astype(np.float32)
+        step_tv = np.abs(u - self.u_last)
+        self.tv += np.where(self.live & ~np.isnan(step_tv), step_tv, 0.0)
+        self.u_last = np.where(self.live, u, np.nan)
+        return u
+
+    def reward(self, mean_reward: Any) -> np.ndarray:
+        """The training reward of the agent step: the mean plant reward over the hold, less the
+        change and total-variation charges."""
+        return mean_reward - self.charge - self.rule.tv_charge(self.tv, self.u_max)

@@ -5,7 +5,7 @@
   steps, so RL learns only the correction at a coarser control period).
 * ``make_env``: the whole single-env stack used for training, evaluation and benchmarking.
 
-The same ``train.residual.ResidualRule`` runs in training (here and in the batched
+The same ``train.residual.ResidualStep`` runs in training (here and in the batched
 ``ResidualVecEnv``) and in ``train.agent``, so a trained residual agent sees at benchmark time
 exactly what it saw in training.
 """
@@ -19,12 +19,13 @@ import numpy as np
 from gymnasium import spaces
 
 from pma_gym.validation import steps_per_period
-from train.residual import NominalVoltages, ResidualRule, nominal_controller
+from train.residual import NominalVoltages, ResidualRule, ResidualStep, nominal_controller
 
 
 class ResidualWrapper(gym.Wrapper):
     """The residual agent on one env (``train.residual``): U = clip(U_nominal + c, +-u_max) with the
-    correction ``c`` set by the agent's action through ``rule`` and held ``hold`` env steps.
+    correction ``c`` set by the agent's action through ``rule`` and held ``hold`` env steps
+    (``train.residual.ResidualStep`` with one plant).
 
     The reward is the mean of the inner env's rewards over the held steps (so its scale matches
     an env whose step is the control period), less the rule's charge for moving the correction; an
@@ -37,45 +38,36 @@ class ResidualWrapper(gym.Wrapper):
         super().__init__(env)
         if not (isinstance(hold, int) and hold >= 1):
             raise ValueError(f"hold = {hold!r} is not allowed; it must be an integer >= 1")
-        self.hold = int(hold)
         self.rule = rule or ResidualRule()
         self.controller = NominalVoltages(controller, self.rule)
-        self.u_max = float(env.unwrapped.u_max)
-        self.period = self.hold * float(env.unwrapped.dt)
+        inner = env.unwrapped
+        self.agent_step = ResidualStep(self.rule, 1, float(inner.u_max), hold, float(inner.dt))
         self.action_space = spaces.Box(-1.0, 1.0, (1,), dtype=np.float32)
         self.observation_space = self.rule.observation_space(env.observation_space)
-        self._u_nom, self._du, self._c = 0.0, 0.0, 0.0
-        self._u_last: float | None = None  # the last U applied (None at an episode's start)
+        self._u_nom, self._du = 0.0, 0.0
 
     def _augment(self, obs: np.ndarray, info: dict) -> np.ndarray:
         with np.errstate(invalid="ignore"):  # NaN only at a non-finite final state: read as 0 V
             self._u_nom, self._du = self.controller.act(obs, info)
-        extra = self.rule.extra_obs(self._u_nom, self._c, self.u_max, self._du)
-        return np.append(obs, extra).astype(np.float32)
+        return self.agent_step.observe(np.asarray(obs)[None], self._u_nom, self._du)[0]
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         obs, info = self.env.reset(seed=seed, options=options)
         self.controller.reset(self.env.unwrapped)
-        self._c, self._u_last = 0.0, None
+        self.agent_step.end()
         return self._augment(obs, info), info
 
     def step(self, action: Any):
-        a = float(np.asarray(action, dtype=float).reshape(-1)[0])
-        c = float(self.rule.next_correction(self._c, a, self.period))
-        charge, self._c = float(self.rule.change_charge(self._c, c)), c
-        total, n, tv = 0.0, 0, 0.0
-        for _ in range(self.hold):
-            u = np.clip(self.rule.voltage(self._u_nom, self._c, self._du), -self.u_max, self.u_max)
-            u = np.array([u], dtype=np.float32)
-            tv += 0.0 if self._u_last is None else abs(float(u[0]) - self._u_last)
-            self._u_last = float(u[0])
+        self.agent_step.act(np.asarray(action, dtype=float).reshape(-1)[:1])
+        total, n = 0.0, 0
+        for _ in range(self.agent_step.hold):
+            u = self.agent_step.voltage(self._u_nom, self._du)
             obs, r, terminated, truncated, info = self.env.step(u)
             out = self._augment(obs, info)  # the controller acts once per inner (1 ms) step
             total, n = total + r, n + 1
             if terminated or truncated:
                 break
-        reward = total / n - charge - float(self.rule.tv_charge(tv, self.u_max))
-        return out, reward, terminated, truncated, info
+        return out, float(self.agent_step.reward(total / n)[0]), terminated, truncated, info
 
 
 def make_env(
