@@ -15,7 +15,7 @@ from pma_gym.rollout import rollout
 pytest.importorskip("stable_baselines3")
 from stable_baselines3.common.env_util import make_vec_env  # noqa: E402
 
-from train.residual import ResidualRule  # noqa: E402
+from train.residual import ResidualRule, ResidualStep  # noqa: E402
 from train.residual_vec import make_residual_vec_env  # noqa: E402
 from train.wrappers import make_env  # noqa: E402
 
@@ -106,6 +106,37 @@ def test_training_reward_of_a_residual_step_is_the_mean_plant_reward_less_both_c
     tv1 = np.abs(np.diff(us[9:20])).sum()
     assert r0 == pytest.approx(np.mean(rs[:10]) - 0.7 * tv0 / 5.0, rel=1e-6)
     assert r1 == pytest.approx(np.mean(rs[10:]) - 0.3 * 1.0 - 0.7 * tv1 / 5.0, rel=1e-6)
+
+
+def test_residual_step_holds_the_correction_clips_the_voltage_and_charges_by_hand():
+    """Two plants, one agent step of three plant steps: c = scale * a, U = clip(U_nom + c, +-u_max)
+    as float32, reward = mean - change_weight * |dc| / scale - tv_weight * sum |dU| / u_max."""
+    step = ResidualStep(ResidualRule(scale=2.0, change_weight=0.5, tv_weight=0.25), 2, 4.0, 3, 1e-3)
+    assert step.period == pytest.approx(3e-3)
+    step.end()
+    step.act([0.25, -1.0])  # c = 0.5 V and -2 V
+    got = [step.voltage(np.array(u), 0.0) for u in ([1.0, -1.0], [1.25, -3.0], [3.75, -1.5])]
+    np.testing.assert_array_equal(got, np.array([[1.5, -3.0], [1.75, -4.0], [4.0, -3.5]], dtype=np.float32))
+    assert got[0].dtype == np.float32
+    # tv: the episode's first U free; 0.25 + 2.25 and 1.0 + 0.5
+    np.testing.assert_allclose(step.reward(np.array([1.0, 2.0])),
+                               [1.0 - 0.5 * 0.5 / 2 - 0.25 * 2.5 / 4, 2.0 - 0.5 * 2.0 / 2 - 0.25 * 1.5 / 4])
+
+
+def test_residual_step_after_an_end_restarts_without_a_correction_and_charges_no_voltage_change():
+    """A plant whose episode ended (inside the hold, or at its last step) counts no voltage until
+    the next action, and the next episode's first voltage is free of the total-variation charge."""
+    step = ResidualStep(ResidualRule(scale=1.0, tv_weight=1.0), 2, 5.0, 2, 1e-3)
+    step.end()
+    step.act([1.0, 1.0])
+    step.voltage(np.zeros(2))
+    step.end([1])  # plant 1 ended after one plant step: the rest of its hold is the nominal alone
+    np.testing.assert_array_equal(step.voltage(np.array([0.5, 3.0])), np.array([1.5, 3.0], dtype=np.float32))
+    np.testing.assert_allclose(step.reward(np.zeros(2)), [-0.5 / 5.0, 0.0])
+    step.end([0])  # plant 0 ended at the hold's last step
+    step.act([0.0, 0.0])
+    step.voltage(np.array([2.0, 2.0]))
+    np.testing.assert_array_equal(step.tv, [0.0, 0.0])
 
 
 def test_basis_rule_blends_the_two_controllers_voltages():
