@@ -223,7 +223,9 @@ class ResidualStep:
         self.rule, self.u_max, self.hold = rule, float(u_max), int(hold)
         self.period = self.hold * float(dt)
         self.c = np.zeros(n)  # the held correction [V]
-        self.u_last = np.full(n, np.nan)  # the last U applied (NaN at an episode's start)
+        # the last U applied (NaN at an episode's start), float32 as applied: the total variation
+        # sums float32 differences, as the batched env's training has always done
+        self.u_last = np.full(n, np.nan, dtype=np.float32)
         self.charge = np.zeros(n)  # the change charge of the current agent step
         self.tv = np.zeros(n)  # the total variation of U [V] over the current agent step
         self.live = np.zeros(n, dtype=bool)  # in the episode the current agent step started in
@@ -254,7 +256,7 @@ class ResidualStep:
         u = np.clip(self.rule.voltage(u_nom, self.c, du), -self.u_max, self.u_max).astype(np.float32)
         step_tv = np.abs(u - self.u_last)
         self.tv += np.where(self.live & ~np.isnan(step_tv), step_tv, 0.0)
-        self.u_last = np.where(self.live, u, np.nan)
+        self.u_last = np.where(self.live, u, np.float32(np.nan))
         return u
 
     def reward(self, mean_reward: Any) -> np.ndarray:
