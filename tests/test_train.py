@@ -207,3 +207,14 @@ def test_failed_training_leaves_no_output_folder(tmp_path):
         run_training("ppo", "pma_gym/PMAJoint-v0", tmp_path / "agent", timesteps=64, vec_env="nonsense",
                      overrides={**TINY["ppo"], **COMMON}, progress_bar=False)
     assert list(tmp_path.iterdir()) == []  # neither the folder nor its temporary sibling or lock
+
+
+def test_wall_clock_callback_stops_once_its_budget_has_passed():
+    import time
+
+    from train.callbacks import WallClock
+
+    now = time.time()
+    assert WallClock(None, now - 1e6)._on_step()  # no budget: never stops
+    assert WallClock(3600.0, now)._on_step()
+    assert not WallClock(1.0, now - 2.0)._on_step()

@@ -155,10 +155,49 @@ def train_into(
     ``params``: the plant's parameters (``with_plant_params``; recorded in the hyperparameters).
     """
     import torch
-    from stable_baselines3.common.callbacks import CallbackList, EvalCallback
-    from stable_baselines3.common.vec_env import VecNormalize
+    from stable_baselines3.common.callbacks import CallbackList
+
+    from train.callbacks import Checkpoint, WallClock, normalisation_of
 
     torch.set_num_threads(int(threads))
+    hp = resolve_hyperparams(algo, env_id, residual, overrides, control_period, n_envs, timesteps, params)
+    pipe, algo_kw = split(hp)
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    plant = plant_of_env_id(env_id).name
+    n_envs = int(pipe.get("n_envs", 1))
+    venv, eval_env, held_out, vec_class = build_envs(algo, env_id, pipe, algo_kw, n_envs, seed, vec_env)
+    kwargs = build_algo_kwargs(algo_kw, venv.action_space.shape[0], pipe)
+    model = algo_class(algo)(pipe.get("policy", "MlpPolicy"), venv, seed=seed, verbose=verbose, device="cpu",
+                             tensorboard_log=str(out / "tb") if tensorboard else None, **kwargs)
+    vnorm = normalisation_of(venv)
+    eval_cb = eval_callback(eval_env, held_out, pipe, n_envs, vnorm, out, after_eval)
+    config = {
+        "algo": algo, "env_id": env_id, "seed": int(seed), "residual": bool(residual),
+        "hyperparams": hp, "git_revision": git_revision(), "torch_threads": int(threads),
+        "vec_env": vec_env, "vec_env_class": vec_class, "plant": plant, "max_wall_s": max_wall_s,
+    }
+    (out / "config.yml").write_text(yaml.safe_dump(config, sort_keys=False))
+    t0, cpu0 = time.time(), time.process_time()
+    every = max(1, int(pipe.get("checkpoint_freq", 50_000)) // n_envs)
+    callbacks = CallbackList([eval_cb, Checkpoint(every, out / "checkpoints", algo, vnorm, t0),
+                              WallClock(max_wall_s, t0)])
+    model.learn(total_timesteps=int(pipe["n_timesteps"]), callback=callbacks, progress_bar=progress_bar)
+    wall, cpu = time.time() - t0, time.process_time() - cpu0
+    save_model(model, vnorm, out)
+    config.update(wall_time_s=round(wall, 1), cpu_time_s=round(cpu, 1),
+                  timesteps_done=int(model.num_timesteps), best_mean_reward=float(eval_cb.best_mean_reward),
+                  cpu_count=os.cpu_count())
+    (out / "config.yml").write_text(yaml.safe_dump(config, sort_keys=False))
+    venv.close()
+    eval_env.close()
+    return out
+
+
+def resolve_hyperparams(algo: str, env_id: str, residual: bool, overrides: dict[str, Any] | None,
+                        control_period: float | None, n_envs: int | None, timesteps: int | None,
+                        params: dict[str, float] | None) -> dict[str, Any]:
+    """The YAML hyperparameters of ``algo`` on ``env_id`` with ``train_into``'s options applied."""
     over = dict(overrides or {})
     if control_period is not None:
         over["control_period"] = float(control_period)
@@ -167,26 +206,33 @@ def train_into(
     if timesteps is not None:
         over["n_timesteps"] = int(timesteps)
     hp = load_hyperparams(algo, env_id, over, residual=residual)
-    if params:
-        hp = with_plant_params(hp, params)
-    pipe, algo_kw = split(hp)
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    plant = plant_of_env_id(env_id).name
-    sampler = make_sampler(plant, pipe.get("scenario"))
-    n_envs = int(pipe.get("n_envs", 1))
+    return with_plant_params(hp, params) if params else hp
 
+
+def build_envs(algo: str, env_id: str, pipe: dict, algo_kw: dict, n_envs: int, seed: int,
+               vec_env: str) -> tuple[Any, Any, FixedScenarioSet, str]:
+    """The training env (``n_envs`` on the training sampler), the evaluation env (the held-out
+    episodes), both frame-stacked and normalised as ``pipe`` says, the held-out set and the class
+    name ``vec_env`` resolved to."""
+    from stable_baselines3.common.env_util import make_vec_env
+
+    sampler = make_sampler(plant_of_env_id(env_id).name, pipe.get("scenario"))
     venv = build_vec_env(env_id, pipe, n_envs, seed, sampler, vec_env)
     vec_class = type(venv).__name__  # what "auto" resolved to
     held_out = FixedScenarioSet(eval_scenarios(sampler, int(pipe.get("eval_episodes", 8)),
                                                int(pipe.get("eval_seed", 12345))))
-    from stable_baselines3.common.env_util import make_vec_env
-
     eval_env = make_vec_env(env_factory(env_id, pipe, held_out), n_envs=1, seed=seed + 10_000)
+    venv, eval_env = stack_and_normalise(algo, pipe, algo_kw, venv, eval_env)
+    return venv, eval_env, held_out, vec_class
+
+
+def stack_and_normalise(algo: str, pipe: dict, algo_kw: dict, venv: Any, eval_env: Any) -> tuple[Any, Any]:
+    """The frame stack (the last K observations: memory for an MLP policy), under or over the
+    normalisation as ``stacks_before_normalising`` says, on the training and evaluation envs."""
+    from stable_baselines3.common.vec_env import VecNormalize
+
     norm = pipe.get("normalize")
     stack = int(pipe.get("frame_stack") or 0)
-    # the frame stack (the last K observations: memory for an MLP policy), under or over the
-    # normalisation as stacks_before_normalising says
     stack_first = stacks_before_normalising(algo, stack)
     if stack_first:
         venv, eval_env = _frame_stack(venv, stack), _frame_stack(eval_env, stack)
@@ -198,62 +244,27 @@ def train_into(
                                 norm_reward=False)
     if stack > 0 and not stack_first:
         venv, eval_env = _frame_stack(venv, stack), _frame_stack(eval_env, stack)
+    return venv, eval_env
 
-    cls = algo_class(algo)
-    kwargs = build_algo_kwargs(algo_kw, venv.action_space.shape[0], pipe)
-    model = cls(pipe.get("policy", "MlpPolicy"), venv, seed=seed, verbose=verbose, device="cpu",
-                tensorboard_log=str(out / "tb") if tensorboard else None, **kwargs)
 
-    from stable_baselines3.common.callbacks import BaseCallback
+def eval_callback(eval_env: Any, held_out: FixedScenarioSet, pipe: dict, n_envs: int, vnorm: Any, out: Path,
+                  after_eval: Any) -> Any:
+    """SB3's ``EvalCallback`` on the held-out episodes, saving the best model and its statistics."""
+    from stable_baselines3.common.callbacks import EvalCallback
 
-    vnorm = venv.venv if type(venv).__name__ == "VecFrameStack" else venv
-
-    class _SaveNorm(BaseCallback):  # EvalCallback's callback_on_new_best: keep the best model's stats
-        def _on_step(self) -> bool:
-            if isinstance(vnorm, VecNormalize):
-                save_stats(vnorm, out / "vecnormalize_best.json")
-            return True
-
-    class _WallClock(BaseCallback):  # stop at the wall-time budget
-        def _on_step(self) -> bool:
-            return max_wall_s is None or time.time() - t0 < max_wall_s
+    from train.callbacks import SaveNorm
 
     freq = max(1, int(pipe.get("eval_freq", 10_000)) // n_envs)
-    eval_cb = EvalCallback(eval_env, callback_on_new_best=_SaveNorm(), callback_after_eval=after_eval,
-                           n_eval_episodes=len(held_out.scenarios), eval_freq=freq, log_path=str(out),
-                           best_model_save_path=str(out),
-                           deterministic=True, verbose=0)
-    every = max(1, int(pipe.get("checkpoint_freq", 50_000)) // n_envs)
+    return EvalCallback(eval_env, callback_on_new_best=SaveNorm(vnorm, out / "vecnormalize_best.json"),
+                        callback_after_eval=after_eval, n_eval_episodes=len(held_out.scenarios),
+                        eval_freq=freq, log_path=str(out), best_model_save_path=str(out),
+                        deterministic=True, verbose=0)
 
-    class _Checkpoint(BaseCallback):  # model, statistics (JSON) and wall time, for time-to-target
-        def _on_step(self) -> bool:
-            if self.n_calls % every == 0:
-                d, steps = out / "checkpoints", self.num_timesteps
-                d.mkdir(exist_ok=True)
-                self.model.save(str(d / f"{algo}_{steps}_steps.zip"))
-                if isinstance(vnorm, VecNormalize):
-                    save_stats(vnorm, d / f"vecnormalize_{steps}_steps.json")
-                with open(d / "progress.csv", "a") as fh:
-                    fh.write(f"{steps},{time.time() - t0:.1f}\n")
-            return True
 
-    config = {
-        "algo": algo, "env_id": env_id, "seed": int(seed), "residual": bool(residual),
-        "hyperparams": hp, "git_revision": git_revision(), "torch_threads": int(threads),
-        "vec_env": vec_env, "vec_env_class": vec_class, "plant": plant, "max_wall_s": max_wall_s,
-    }
-    (out / "config.yml").write_text(yaml.safe_dump(config, sort_keys=False))
-    t0, cpu0 = time.time(), time.process_time()
-    callbacks = CallbackList([eval_cb, _Checkpoint(), _WallClock()])
-    model.learn(total_timesteps=int(pipe["n_timesteps"]), callback=callbacks, progress_bar=progress_bar)
-    wall, cpu = time.time() - t0, time.process_time() - cpu0
+def save_model(model: Any, vnorm: Any, out: Path) -> None:
+    """The final model and, for a normalised env, its statistics (JSON)."""
+    from stable_baselines3.common.vec_env import VecNormalize
+
     model.save(str(out / "model.zip"))
     if isinstance(vnorm, VecNormalize):
         save_stats(vnorm, out / "vecnormalize.json")
-    config.update(wall_time_s=round(wall, 1), cpu_time_s=round(cpu, 1),
-                  timesteps_done=int(model.num_timesteps), best_mean_reward=float(eval_cb.best_mean_reward),
-                  cpu_count=os.cpu_count())
-    (out / "config.yml").write_text(yaml.safe_dump(config, sort_keys=False))
-    venv.close()
-    eval_env.close()
-    return out
