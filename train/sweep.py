@@ -27,8 +27,9 @@ import copy
 import math
 import os
 import time
+from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import yaml
 
@@ -232,52 +233,107 @@ def run_sweep(
     verbose: int = 1,
 ) -> Path:
     """Run a sweep (see the module docstring) and write its folder; returns the folder."""
-    import ray
     from ray import tune
-    from ray.tune.schedulers import ASHAScheduler, FIFOScheduler
-    from ray.tune.search.optuna import OptunaSearch
 
-    from train.config import load_hyperparams
+    check_counts(kind, trials=trials, timesteps=timesteps, num_cpus=num_cpus, episodes=episodes)
+    folder = sweep_folder(out, name)
+    base_over = merge(hp_from(hp_from_dir, algo) if hp_from_dir else {}, nest(overrides or {}))
+    fixed: dict[str, Any] = {"name": name, "folder": str(folder), "seed": (seeds or [0])[0]}
+    if kind == "baseline":
+        plan = baseline_plan(fixed, baseline, control_period, env_id, episodes, space_file)
+    else:
+        plan = agent_plan(fixed, kind, algo, env_id, residual, base_over, timesteps, vec_env, max_minutes,
+                          seeds, space_file)
+    search, scheduler, samples = search_and_scheduler(kind, plan, trials, timesteps, grace, sampler_seed)
+    start_ray(address, num_cpus, verbose)
+    t0 = time.time()
+    tuner = tune.Tuner(
+        tune.with_resources(tune.with_parameters(plan.trainable, fixed=plan.fixed), {"cpu": 1}),
+        param_space=plan.param_space,
+        tune_config=tune.TuneConfig(metric=plan.metric, mode=plan.mode, search_alg=search,
+                                    scheduler=scheduler, num_samples=samples,
+                                    max_concurrent_trials=concurrent or num_cpus),
+        run_config=tune.RunConfig(name="ray", storage_path=str(folder), verbose=verbose),
+    )
+    grid = tuner.fit()
+    wall = time.time() - t0
+    return write_results(folder, grid, kind, plan.metric, plan.mode, plan.fixed, base_over, wall)
 
+
+class Plan(NamedTuple):
+    """What Tune runs: the trainable, its fixed settings, the sampled space and the metric to optimise."""
+
+    fixed: dict[str, Any]
+    metric: str
+    mode: str
+    trainable: Callable[[dict, dict], None]
+    param_space: dict[str, Any]
+
+
+def check_counts(kind: str, **counts: Any) -> None:
+    """``kind`` one of ``KINDS`` and each count an integer >= 1 (ValueError naming the bad one)."""
     if kind not in KINDS:
         raise ValueError(f"kind = {kind!r} is not allowed; valid values are {list(KINDS)}")
-    for label, v in (("trials", trials), ("timesteps", timesteps), ("num_cpus", num_cpus),
-                     ("episodes", episodes)):
+    for label, v in counts.items():
         if not (isinstance(v, int) and v >= 1):
             raise ValueError(f"{label} = {v!r} is not allowed; it must be an integer >= 1")
+
+
+def sweep_folder(out: str | Path | None, name: str) -> Path:
+    """The sweep's folder (default ``out/sweeps/NAME``), made; one that holds a sweep is refused."""
     folder = Path(out or Path("out") / "sweeps" / name).resolve()
     if (folder / "trials.csv").exists():
         raise ValueError(f"sweep folder {str(folder)!r} already holds a sweep; name another --out or --name")
     folder.mkdir(parents=True, exist_ok=True)
-    base_over = merge(hp_from(hp_from_dir, algo) if hp_from_dir else {}, nest(overrides or {}))
-    fixed: dict[str, Any] = {"name": name, "folder": str(folder), "seed": (seeds or [0])[0]}
-    if kind == "baseline":
-        from baselines.specs import BASES, BaselineConfig
+    return folder
 
-        if baseline not in BASES:
-            raise ValueError(f"baseline = {baseline!r} is not allowed; valid values are {list(BASES)}")
-        BaselineConfig(baseline, control_period)  # checks the period
-        hp = load_hyperparams("ppo", env_id)  # the agents' training ranges -> their evaluation episodes
-        fixed.update(base=baseline, control_period=control_period, episodes=episodes,
-                     scenario=hp.get("scenario"), eval_seed=int(hp.get("eval_seed", 12345)))
-        metric, mode, trainable = "rms", "min", baseline_trial
-        param_space = tune_space(load_space(baseline, space_file))
+
+def baseline_plan(fixed: dict[str, Any], baseline: str, control_period: float | None, env_id: str,
+                  episodes: int, space_file: str | None) -> Plan:
+    """A baseline sweep: the controller on the agents' evaluation episodes, minimising the RMS error."""
+    from baselines.specs import BASES, BaselineConfig
+    from train.config import load_hyperparams
+
+    if baseline not in BASES:
+        raise ValueError(f"baseline = {baseline!r} is not allowed; valid values are {list(BASES)}")
+    BaselineConfig(baseline, control_period)  # checks the period
+    hp = load_hyperparams("ppo", env_id)  # the agents' training ranges -> their evaluation episodes
+    fixed = {**fixed, "base": baseline, "control_period": control_period, "episodes": episodes,
+             "scenario": hp.get("scenario"), "eval_seed": int(hp.get("eval_seed", 12345))}
+    return Plan(fixed, "rms", "min", baseline_trial, tune_space(load_space(baseline, space_file)))
+
+
+def agent_plan(fixed: dict[str, Any], kind: str, algo: str, env_id: str, residual: bool, base_over: dict,
+               timesteps: int, vec_env: str, max_minutes: float | None, seeds: list[int] | None,
+               space_file: str | None) -> Plan:
+    """An agent sweep (``hp`` or ``seeds``): training runs, maximising the evaluation reward."""
+    from ray import tune
+
+    from train.config import load_hyperparams
+
+    load_hyperparams(algo, env_id, nest(base_over), residual=residual)  # fails early on bad names
+    fixed = {**fixed, "algo": algo, "env_id": env_id, "residual": residual, "overrides": nest(base_over),
+             "timesteps": timesteps, "vec_env": vec_env,
+             "max_wall_s": None if max_minutes is None else 60.0 * max_minutes}
+    if kind == "seeds":
+        if not seeds:
+            raise ValueError("a seed sweep needs --seeds, e.g. --seeds 0 1 2 3 4")
+        space = {"seed": tune.grid_search([int(s) for s in seeds])}
     else:
-        load_hyperparams(algo, env_id, nest(base_over), residual=residual)  # fails early on bad names
-        fixed.update(algo=algo, env_id=env_id, residual=residual, overrides=nest(base_over),
-                     timesteps=timesteps, vec_env=vec_env,
-                     max_wall_s=None if max_minutes is None else 60.0 * max_minutes)
-        metric, mode, trainable = "eval_reward", "max", agent_trial
-        if kind == "seeds":
-            if not seeds:
-                raise ValueError("a seed sweep needs --seeds, e.g. --seeds 0 1 2 3 4")
-            param_space = {"seed": tune.grid_search([int(s) for s in seeds])}
-        else:
-            param_space = tune_space(load_space(algo, space_file))
+        space = tune_space(load_space(algo, space_file))
+    return Plan(fixed, "eval_reward", "max", agent_trial, space)
+
+
+def search_and_scheduler(kind: str, plan: Plan, trials: int, timesteps: int, grace: int | None,
+                         sampler_seed: int) -> tuple[Any, Any, int]:
+    """Tune's search algorithm (Optuna for ``hp`` and ``baseline``), scheduler (ASHA for ``hp``) and
+    number of samples."""
+    from ray.tune.schedulers import ASHAScheduler, FIFOScheduler
+    from ray.tune.search.optuna import OptunaSearch
 
     search, scheduler, samples = None, FIFOScheduler(), trials
     if kind in ("hp", "baseline"):
-        search = OptunaSearch(metric=metric, mode=mode, seed=sampler_seed)
+        search = OptunaSearch(metric=plan.metric, mode=plan.mode, seed=sampler_seed)
     if kind == "hp":
         # max_t past the budget: a trial that reaches its budget finishes (saves model.zip) instead
         # of being stopped at its last report; one ASHA stops at a rung keeps its best model
@@ -285,31 +341,27 @@ def run_sweep(
                                   grace_period=grace or max(1, timesteps // 4))
     if kind == "seeds":
         samples = 1  # the grid gives one trial per seed
+    return search, scheduler, samples
 
-    if not ray.is_initialized():
-        if address:
-            # the cluster's nodes run this checkout's code: Ray ships it as the job's working dir
-            ray.init(address=address, runtime_env={"working_dir": str(ROOT),
-                                                   "excludes": ["out/", "results/", ".git/", "docs/"]})
-        else:
-            path = os.pathsep.join(p for p in (str(ROOT), os.environ.get("PYTHONPATH", "")) if p)
-            # Ray runs its workers niced (19 measured here): on a busy machine the trials would get
-            # only the CPU left over, and a wall-clock budget would end them early. They run at the
-            # priority of this process unless RAY_worker_niceness says otherwise.
-            os.environ.setdefault("RAY_worker_niceness", "0")
-            ray.init(num_cpus=num_cpus, include_dashboard=False, log_to_driver=verbose > 1,
-                     runtime_env={"env_vars": {"PYTHONPATH": path, "MPLBACKEND": "Agg"}})
-    t0 = time.time()
-    tuner = tune.Tuner(
-        tune.with_resources(tune.with_parameters(trainable, fixed=fixed), {"cpu": 1}),
-        param_space=param_space,
-        tune_config=tune.TuneConfig(metric=metric, mode=mode, search_alg=search, scheduler=scheduler,
-                                    num_samples=samples, max_concurrent_trials=concurrent or num_cpus),
-        run_config=tune.RunConfig(name="ray", storage_path=str(folder), verbose=verbose),
-    )
-    grid = tuner.fit()
-    wall = time.time() - t0
-    return write_results(folder, grid, kind, metric, mode, fixed, base_over, wall)
+
+def start_ray(address: str | None, num_cpus: int, verbose: int) -> None:
+    """Join the cluster at ``address``, or start Ray embedded with ``num_cpus`` (unless it runs)."""
+    import ray
+
+    if ray.is_initialized():
+        return
+    if address:
+        # the cluster's nodes run this checkout's code: Ray ships it as the job's working dir
+        ray.init(address=address, runtime_env={"working_dir": str(ROOT),
+                                               "excludes": ["out/", "results/", ".git/", "docs/"]})
+        return
+    path = os.pathsep.join(p for p in (str(ROOT), os.environ.get("PYTHONPATH", "")) if p)
+    # Ray runs its workers niced (19 measured here): on a busy machine the trials would get
+    # only the CPU left over, and a wall-clock budget would end them early. They run at the
+    # priority of this process unless RAY_worker_niceness says otherwise.
+    os.environ.setdefault("RAY_worker_niceness", "0")
+    ray.init(num_cpus=num_cpus, include_dashboard=False, log_to_driver=verbose > 1,
+             runtime_env={"env_vars": {"PYTHONPATH": path, "MPLBACKEND": "Agg"}})
 
 
 def write_results(folder: Path, grid: Any, kind: str, metric: str, mode: str, fixed: dict,
