@@ -18,7 +18,8 @@ from pma_gym.model.sensors import Sensors
 from pma_gym.params import PMAParams
 from pma_gym.sysid.data import check_recording
 from pma_gym.sysid.excitation import excitation, read_sensors, record
-from pma_gym.sysid.fit import _Problem, fit, noise_std
+from pma_gym.sysid.fit import fit, noise_std
+from pma_gym.sysid.problem import Problem
 
 NAMES = ["c", "chi", "K", "C", "F_thr", "zdot_thr"]
 
@@ -35,17 +36,16 @@ def main() -> None:
     res = fit(rec, NAMES, nominal)
     print(f"fit of {NAMES} to 10 s: {time.perf_counter() - t0:.2f} s, {res.nfev} evaluations, "
           f"{res.plant_steps / max(res.seconds_simulating, 1e-9):.3g} simulated steps/s inside the fit")
-    prob = _Problem(rec, NAMES, nominal, 0.1, (noise_std(rec.p), noise_std(rec.z)), "auto", "karnopp")
+    prob = Problem(rec, NAMES, nominal, 0.1, (noise_std(rec.p), noise_std(rec.z)), "auto", "karnopp")
     theta = np.zeros(len(NAMES))
-    prob.fun(theta)
-    a = prob._cache[theta.tobytes()][0]
+    a = prob.start_states(theta)
     n_sets = 1 + 2 * (len(NAMES) + 3)
     steps = n_sets * prob.nw * prob.w
     prob.jac(theta)  # warm
     t0 = time.perf_counter()
     prob.jac(theta)
     t_batch = time.perf_counter() - t0
-    x0 = prob._states(a)
+    x0 = prob.states(a)
     sets = [prob.params_of(theta)] * n_sets
     envs = {}
     t0 = time.perf_counter()

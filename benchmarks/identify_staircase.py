@@ -18,21 +18,21 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 from test_sysid import NAMES, NOMINAL, synthetic  # noqa: E402
 
-from pma_gym.sysid.fit import _profile_windows, fit  # noqa: E402
+from pma_gym.sysid.fit import fit  # noqa: E402
+from pma_gym.sysid.problem import FitSetup  # noqa: E402
 
 
 def main(seed: int = 101) -> None:
     true, rec = synthetic(seed)
     res = fit(rec, NAMES, NOMINAL)
-    sigma = (res.noise["p"], res.noise["z"])
+    setup = FitSetup(rec, NOMINAL, (res.noise["p"], res.noise["z"]))
     logs = np.linspace(-0.003, 0.003, 13)
     for name in ("K", "c"):
         e = res.estimates[name]
         print(f"{name}: estimate {100 * (e.value / getattr(true, name) - 1):+.3f} % off the truth, "
               f"95 % interval {100 * math.log(e.low / e.value):+.3f} ... "
               f"{100 * math.log(e.high / e.value):+.3f} % about it")
-        r, _ = _profile_windows(rec, name, res.params, np.exp(logs), 0.1, sigma, "auto", "karnopp",
-                                res.info["states"])
+        r, _ = setup.profile_windows(name, res.params, np.exp(logs), 0.1, res.info["states"])
         cost = np.sum(r * r, axis=(1, 2))
         print("  change [%]  " + " ".join(f"{100 * v:+7.3f}" for v in logs))
         print("  cost - min  " + " ".join(f"{v - cost.min():7.0f}" for v in cost))

@@ -117,6 +117,22 @@ def test_recovery_from_synthetic_data():
     assert "zdot_thr" not in res.fitted()
 
 
+def test_solve_psd_is_the_pseudo_inverse_of_a_singular_stack():
+    """The Gauss-Newton solve gives the direction the data do not move no step: numpy's
+    pseudo-inverse, per matrix of a stack, where ``np.linalg.solve`` would fail."""
+    from pma_gym.sysid.problem import eig_psd, solve_psd
+
+    v = np.array([[1.0, 2.0, 0.0], [0.0, 1.0, 1.0]])
+    h = v.T @ v  # rank 2 in three dimensions
+    b = np.array([1.0, -2.0, 0.5])
+    with pytest.raises(np.linalg.LinAlgError):
+        np.linalg.solve(h, b)
+    x = solve_psd(np.stack([h, 2.0 * h]), np.stack([b, b]))
+    np.testing.assert_allclose(x, [np.linalg.pinv(h) @ b, np.linalg.pinv(2.0 * h) @ b], atol=1e-12)
+    evals, _, tol = eig_psd(h)
+    assert np.sum(evals > tol) == 2
+
+
 def test_separation_is_the_noise_free_difference_in_noise_variances():
     """No change separates by nothing; the separation scales as 1 / sigma^2; a column it is not
     given, or a noise std that is no positive number, gets a named error."""

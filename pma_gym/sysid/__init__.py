@@ -3,7 +3,8 @@
 ``data`` loads and checks recordings, ``excitation`` makes excitation signals and simulates a
 stand-in rig (``separation``: can a recording tell two parameter sets apart at all),
 ``simulate`` runs many parameter sets at once, ``fit`` is the multiple-shooting least-squares
-fit with its intervals and identifiability check.
+fit (its phases; ``problem``: the residuals and batched Jacobian of one recording) with its
+intervals and identifiability check (``intervals``).
 """
 
 from pma_gym.sysid.data import Recording, check_recording, load_recording
