@@ -1,0 +1,276 @@
+"""The flatness controller made ready for a rig: valve lag inverted, delays predicted over, an
+observer on the plant model (docs/model.md, "The rig-ready flatness controller").
+
+The rig (``pma_gym.envs.sensing``) adds to the thesis loop: readings of the state ``ds``
+samples old, with noise, a pressure offset and ADC steps; a valve whose spool follows the
+command through ``dv`` samples of dead time, a first-order lag (tau = 1 / (2 pi f_c)) and a
+deadband. All of them are known, deterministic parts of the model, so at control step k:
+
+1. **Observer** on the delayed time line m = k - ds: an extended Kalman filter on the plant
+   model, state (p, z, z', b) with b the pressure reading's bias (a random walk that also takes
+   up force-model error), fed the effective voltage of each past step (known: the commands are
+   buffered and the valve model is deterministic). ``observer="eso"`` instead runs the
+   extended-state observer (``baselines.observer``) on the delayed readings and turns its
+   disturbance into the same pressure correction.
+2. **Predictor** (Smith-predictor-like): the plant model stepped from the estimate of x_m over
+   the ds + dv steps whose valve inputs are already decided (the buffered commands through the
+   valve model) gives x_{k+dv}, the state when the command of now first reaches the spool.
+3. **Flatness law** at that predicted state, with the reference extrapolated dv steps by its
+   own derivatives: the effective voltage V the plant should get then.
+4. **Lag and deadband inversion**: u = D^-1(V) + tau dD^-1(V)/dt, the derivative taken along
+   the model (the law evaluated once more one step later on the predicted trajectory). This
+   makes the spool follow D^-1(V) exactly in continuous time: the relative-degree-four design.
+
+With the ideal rig (exact state in ``info``, no delays, no lag) steps 1, 2 and 4 are identities
+and the voltage is ``flatness_voltage`` of the measured state, bit for bit today's controller's.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+from baselines.flatness import VALVE_INVERSES, flatness_voltage, gains_from_poles
+from baselines.observer import Observer
+from pma_gym.model.actuator import deadband, lag_factor, lag_mean_weight
+from pma_gym.model.muscle import resolve_force_law
+from pma_gym.model.plant import Plant
+from pma_gym.params import PMAParams
+from pma_gym.plants import PLANTS, plant_kind
+from pma_gym.validation import check_choice, check_positive
+
+KNOWLEDGE = ("oracle", "nominal")
+RIG_OBSERVERS = ("ekf", "eso")
+
+
+def valve_step(u: Any, spool: Any, a: float, w: float, width: float) -> tuple[Any, Any]:
+    """(effective voltage of the step, spool at its end) for the spool input u held over a step:
+    the lag's exact step and its mean (``pma_gym.model.actuator``), then the deadband, V."""
+    if a == 0.0 and w == 0.0:
+        return (deadband(u, width) if width else u), u
+    mean = u + (spool - u) * w
+    return (deadband(mean, width) if width else mean), u + (spool - u) * a
+
+
+def inverse_deadband(v: Any, width: float) -> Any:
+    """The spool position that the deadband turns into v: v + width * sign(v), V."""
+    return v + width * np.sign(v) if width else v
+
+
+def extrapolate_reference(ref: Sequence[float], h: float) -> tuple[float, float, float, float]:
+    """(yd, yd', yd'', yd''') at t + h from their values at t (Taylor, yd''' held)."""
+    r0, r1, r2, r3 = (float(v) for v in ref)
+    return (r0 + h * (r1 + h * (0.5 * r2 + h * r3 / 6.0)), r1 + h * (r2 + 0.5 * h * r3), r2 + h * r3, r3)
+
+
+class RigModel:
+    """The controller's model of plant and valve: ``step`` advances (p, z, z') and the spool."""
+
+    def __init__(self, env: Any, params: PMAParams) -> None:
+        self.kind = plant_kind(env.plant_kind)
+        self.law = resolve_force_law(getattr(env, "force_law", "thesis"))
+        valve = env.valve if isinstance(env.valve, str) else "thesis"
+        self.plant = Plant(self.kind.load, valve, env.friction, "rk4", self.law)
+        self.dt, self.substeps = float(env.dt), int(getattr(env, "substeps", 1))
+        act = env.valve_dynamics
+        self.dead = act.delay
+        self.a, self.w = lag_factor(act.bandwidth, self.dt), lag_mean_weight(act.bandwidth, self.dt)
+        self.tau = 0.0 if math.isinf(act.bandwidth) else 1.0 / (2.0 * math.pi * act.bandwidth)
+        self.width = act.deadband
+        self.params = params
+
+    def step(self, x: tuple, spool: Any, u: Any, params: PMAParams | None = None) -> tuple[tuple, Any]:
+        """((p, z, z') after one step, spool after it) for the spool input u of that step."""
+        v, spool = valve_step(u, spool, self.a, self.w, self.width)
+        par = params or self.params
+        return self.plant.step(*x, v, par, self.dt, self.substeps), spool
+
+    def acceleration(self, x: tuple, params: PMAParams | None = None) -> Any:
+        """The plant's own z'' at x (zero in stick), m/s^2."""
+        return self.plant.acceleration(*x, params or self.params)
+
+
+class PlantEKF:
+    """Extended Kalman filter on (p, z, z', b): the plant model with the effective voltage known,
+    readings p_meas = p + b and y_meas = output(z), their noise and ADC steps from the sensors.
+
+    Process noise (per step, standard deviations): ``q`` = (pressure Pa, length m, rate m/s,
+    bias Pa); the defaults are docs/model.md's tuning.
+    """
+
+    def __init__(self, model: RigModel, sensors: Any, q: Sequence[float] = (200.0, 1e-7, 2e-4, 20.0)) -> None:
+        self.model = model
+        r_p = sensors.pressure_noise ** 2 + sensors.pressure_resolution ** 2 / 12.0
+        r_y = sensors.length_noise ** 2 + sensors.length_resolution ** 2 / 12.0
+        self.R = np.diag([max(r_p, 1.0), max(r_y, 1e-14)])
+        self.Q = np.diag(np.square(np.asarray(q, dtype=float)))
+        self.x: np.ndarray | None = None
+        self.P = np.zeros((4, 4))
+
+    def start(self, p_meas: float, y_meas: float, params: PMAParams) -> None:
+        """At rest at the first reading: z from the output, p the model's equilibrium pressure."""
+        z = float(self.model.kind.to_length(y_meas, params))
+        p = float(self.model.plant.equilibrium_pressure(z, params))
+        self.x = np.array([p, z, 0.0, p_meas - p])
+        self.P = np.diag([5e3, 1e-5, 1e-3, 2e4]) ** 2
+
+    def predict(self, v_spool: float, spool: float, params: PMAParams) -> None:
+        """One step with the spool input v_spool (the state's covariance through the model's
+        Jacobian, by differences of one batched step)."""
+        x = self.x
+        h = np.array([10.0, 1e-7, 1e-5])
+        cols = np.tile(x[:3, None], (1, 4))
+        cols[[0, 1, 2], [1, 2, 3]] += h
+        (p, z, zd), _ = self.model.step((cols[0], cols[1], cols[2]), spool, v_spool, params)
+        new = np.stack([p, z, zd])
+        jac = np.eye(4)
+        jac[:3, :3] = (new[:, 1:] - new[:, :1]) / h
+        self.x = np.concatenate([new[:, 0], x[3:]])
+        self.P = jac @ self.P @ jac.T + self.Q
+
+    def correct(self, p_meas: float, y_meas: float, params: PMAParams) -> None:
+        x = self.x
+        out = self.model.kind.output
+        dz = 1e-7
+        y0 = float(out(x[1], params))
+        hm = np.zeros((2, 4))
+        hm[0, 0] = hm[0, 3] = 1.0
+        hm[1, 1] = (float(out(x[1] + dz, params)) - y0) / dz
+        innov = np.array([p_meas - (x[0] + x[3]), y_meas - y0])
+        s = hm @ self.P @ hm.T + self.R
+        gain = self.P @ hm.T @ np.linalg.inv(s)
+        self.x = x + gain @ innov
+        self.P = (np.eye(4) - gain @ hm) @ self.P
+
+    @property
+    def state(self) -> tuple[float, float, float]:
+        return float(self.x[0]), float(self.x[1]), float(self.x[2])
+
+
+class RigFlatnessController:
+    """The flatness controller through the rig's delays and valve (module docstring).
+
+    Args:
+        plant: ``"length"`` or ``"joint"``; ``reset(env)`` takes the env's kind.
+        poles: the three error poles of the outer loop (as ``FlatnessController``).
+        knowledge: ``"oracle"`` (the plant's current ``info["params"]``) or ``"nominal"`` (``params``).
+        params: the nominal parameters (default ``PMAParams()``).
+        observer: ``"ekf"`` (default) or ``"eso"``; used where the env's sensors are not ideal.
+        u_max: output saturation, V; ``reset(env)`` takes the env's.
+
+    ``reset(env)`` reads the rig's known parts from the env: ``env.sensors`` (delay, noise
+    figures) and ``env.valve_dynamics`` (dead time, lag, deadband). After each ``act`` the
+    estimate of the current state is in ``estimate`` (p, z, z').
+    """
+
+    def __init__(self, plant: str = "joint", poles: Sequence[complex] = (-25.0, -25.0, -25.0),
+                 knowledge: str = "oracle", params: PMAParams | None = None, observer: str = "ekf",
+                 u_max: float = 5.0) -> None:
+        self.plant = check_choice("plant", plant, tuple(PLANTS))
+        self.gains = gains_from_poles(poles)
+        self.knowledge = check_choice("knowledge", knowledge, KNOWLEDGE)
+        if params is not None and not isinstance(params, PMAParams):
+            raise ValueError(f"params must be a PMAParams or None, got {params!r}")
+        self.params = params or PMAParams()
+        self.observer = check_choice("observer", observer, RIG_OBSERVERS)
+        self.u_max = check_positive("u_max", u_max)
+        self.estimate: tuple[float, float, float] | None = None
+        self._model: RigModel | None = None
+        self._cache: tuple[dict | None, PMAParams] = (None, self.params)
+
+    def reset(self, env: Any) -> None:
+        """Start an episode on ``env`` (its plant, valve, force law, sensors and valve dynamics)."""
+        env = getattr(env, "unwrapped", env)
+        self.plant = check_choice("env.plant_kind", env.plant_kind, tuple(PLANTS))
+        self.u_max = float(env.u_max)
+        self.valve = check_choice("env.valve", env.valve, tuple(VALVE_INVERSES))
+        self._model = RigModel(env, self.params)
+        self.sensors = env.sensors
+        self.exact = "ydot" in env.sensors.provides and env.sensors.is_ideal
+        self.ds = 0 if self.exact else env.sensors.delay
+        self._cmds: list[float] = []  # the commands sent, oldest first
+        self._filter: Any = None
+        self._m, self._spool_m = 0, 0.0  # the observer's time step and the spool then
+        self.estimate = None
+
+    def _believed(self, info: dict) -> PMAParams:
+        if self.knowledge == "nominal":
+            return self.params
+        d = info["params"]
+        if d != self._cache[0]:
+            self._cache = (dict(d), PMAParams(**d))
+        return self._cache[1]
+
+    def _spool_input(self, j: int) -> float:
+        """The spool's input on step j: the command sent dv steps before (0 V before the start)."""
+        i = j - self._model.dead
+        return self._cmds[i] if i >= 0 else 0.0
+
+    def _observe(self, info: dict, par: PMAParams, spool_before: float) -> tuple[float, float, float]:
+        """The estimate of (p, z, z') at m = max(k - ds, 0) from the readings of step k (the
+        readings before step ds are all of the state at rest at t = 0)."""
+        model, m = self._model, self._m
+        p_m, y_m = float(info["p_meas"]), float(info["y_meas"])
+        if self.observer == "ekf":
+            if self._filter is None:
+                self._filter = PlantEKF(model, self.sensors)
+                self._filter.start(p_m, y_m, par)
+            elif m > 0:
+                self._filter.predict(self._spool_input(m - 1), spool_before, par)
+            self._filter.correct(p_m, y_m, par)
+            return self._filter.state
+        z = float(model.kind.to_length(y_m, par))
+        if self._filter is None:
+            self._filter = Observer("eso", dt=model.dt, load=model.kind.load, force_law=model.law)
+            self._filter.reset(1, np.array([z]))
+        z_e, zd_e, acc = (float(np.squeeze(v)) for v in self._filter.update(np.array([z]), p_m, par))
+        # the ESO's disturbance as a pressure correction: the model's z'' at p equals its a + d
+        gap = acc - float(model.acceleration((p_m, z_e, zd_e), par))
+        dfdp = float(model.law.dforce_dp(p_m, z_e, par))
+        return p_m - gap * par.ms / max(dfdp, 1e-12), z_e, zd_e
+
+    def voltage(self, info: dict) -> float:
+        """The command of this step, V."""
+        model, par = self._model, self._believed(info)
+        k = len(self._cmds)
+        m = max(k - self.ds, 0)
+        spool_before = self._spool_m
+        if m > self._m:  # the observer's time line moves on a step: so does its spool
+            _, self._spool_m = valve_step(self._spool_input(m - 1), spool_before, model.a, model.w, 0.0)
+            self._m = m
+        if self.exact:
+            x, zdd = (info["p"], info["z"], info["zdot"]), info["zddot"]
+        else:
+            x, zdd = self._observe(info, par, spool_before), None
+        spool, now = self._spool_m, k - m
+        for i in range(now + model.dead):  # over the steps whose spool inputs are decided
+            if i == now:
+                self.estimate = tuple(float(np.squeeze(v)) for v in x)
+            x, spool = model.step(x, spool, self._spool_input(m + i), par)
+            zdd = None
+        if model.dead == 0:
+            self.estimate = tuple(float(np.squeeze(v)) for v in x)
+        h = model.dead * model.dt
+        ref = info["ref"] if h == 0 else extrapolate_reference(info["ref"], h)
+        v_now = self._law(x, zdd, ref, par)
+        u = inverse_deadband(v_now, model.width)
+        if model.tau:  # the law one step on, the plant driven by v_now meanwhile
+            x1 = model.plant.step(*x, v_now, par, model.dt, model.substeps)
+            v_next = self._law(x1, None, extrapolate_reference(info["ref"], h + model.dt), par)
+            u = u + model.tau * (inverse_deadband(v_next, model.width) - u) / model.dt
+        u = float(min(max(u, -self.u_max), self.u_max))
+        self._cmds.append(u)
+        return u
+
+    def _law(self, x: tuple, zdd: Any, ref: Sequence[float], par: PMAParams) -> float:
+        """The flatness voltage at the state x (z'' the model's where not measured)."""
+        if zdd is None:
+            zdd = self._model.acceleration(x, par)
+        return float(flatness_voltage(*x, zdd, ref, par, self.gains, self._model.kind.load, self.valve,
+                                      self.u_max, self._model.law))
+
+    def act(self, obs: np.ndarray, info: dict) -> np.ndarray:
+        return np.array([self.voltage(info)], dtype=np.float32)
