@@ -73,7 +73,13 @@ class RigModel:
         self.kind = plant_kind(env.plant_kind)
         self.law = resolve_force_law(getattr(env, "force_law", "thesis"))
         valve = env.valve if isinstance(env.valve, str) else "thesis"
-        self.plant = Plant(self.kind.load, valve, env.friction, "rk4", self.law)
+        load = self.kind.load_force
+        #: a force on the load the model does not know, N (the observer's estimate; 0: none)
+        self.force: Any = 0.0
+        self.plant = Plant(lambda z, par: load(z, par) + self.force, valve, env.friction, "rk4", self.law)
+        # the observer's model: no stick phase (a Jacobian across the Karnopp switch is wrong on
+        # both sides); the friction force of a stick is an unknown force like any other
+        self.smooth = Plant(self.plant.load, valve, "viscous", "rk4", self.law)
         self.dt, self.substeps = float(env.dt), int(getattr(env, "substeps", 1))
         act = env.valve_dynamics
         self.dead = act.delay
@@ -82,11 +88,27 @@ class RigModel:
         self.width = act.deadband
         self.params = params
 
-    def step(self, x: tuple, spool: Any, u: Any, params: PMAParams | None = None) -> tuple[tuple, Any]:
-        """((p, z, z') after one step, spool after it) for the spool input u of that step."""
+    def step(self, x: tuple, spool: Any, u: Any, params: PMAParams | None = None,
+             smooth: bool = False) -> tuple[tuple, Any]:
+        """((p, z, z') after one step, spool after it) for the spool input u of that step
+        (``smooth``: the observer's model, without the stick phase)."""
         v, spool = valve_step(u, spool, self.a, self.w, self.width)
         par = params or self.params
-        return self.plant.step(*x, v, par, self.dt, self.substeps), spool
+        p, z, zdot = (self.smooth if smooth else self.plant).step(*x, v, par, self.dt, self.substeps)
+        return (p, self.inside(z, par), zdot), spool
+
+    def inside(self, z: Any, params: PMAParams) -> Any:
+        """z kept 1 um inside the working range, where the model is defined (an estimate or a
+        prediction may stray past the joint's straight end, where the load force is not)."""
+        lo, hi = self.law.lengths(params)
+        return np.clip(z, lo + 1e-6, self.kind.top_length(hi, params) - 1e-6)
+
+    def predict(self, x: tuple, spool: Any, inputs: Sequence[float],
+                params: PMAParams | None = None) -> tuple[tuple, Any]:
+        """(x, spool) after the steps whose spool inputs are ``inputs`` (the Smith-predictor step)."""
+        for u in inputs:
+            x, spool = self.step(x, spool, u, params)
+        return x, spool
 
     def acceleration(self, x: tuple, params: PMAParams | None = None) -> Any:
         """The plant's own z'' at x (zero in stick), m/s^2."""
@@ -94,14 +116,17 @@ class RigModel:
 
 
 class PlantEKF:
-    """Extended Kalman filter on (p, z, z', b): the plant model with the effective voltage known,
-    readings p_meas = p + b and y_meas = output(z), their noise and ADC steps from the sensors.
+    """Extended Kalman filter on (p, z, z', f): the plant model with the effective voltage known
+    and f an unknown force on the load (a random walk: what the model misses, e.g. a mass it
+    was not told of); readings p_meas - offset = p and y_meas = output(z), their noise and ADC
+    steps from the sensors (the offset calibrated, as a rig does at atmospheric pressure).
 
     Process noise (per step, standard deviations): ``q`` = (pressure Pa, length m, rate m/s,
-    bias Pa); the defaults are docs/model.md's tuning.
+    force N); the defaults are docs/model.md's tuning.
     """
 
-    def __init__(self, model: RigModel, sensors: Any, q: Sequence[float] = (200.0, 1e-7, 2e-4, 20.0)) -> None:
+    def __init__(self, model: RigModel, sensors: Any,
+                 q: Sequence[float] = (100.0, 1e-7, 1e-5, 0.03)) -> None:
         self.model = model
         r_p = sensors.pressure_noise ** 2 + sensors.pressure_resolution ** 2 / 12.0
         r_y = sensors.length_noise ** 2 + sensors.length_resolution ** 2 / 12.0
@@ -110,40 +135,44 @@ class PlantEKF:
         self.x: np.ndarray | None = None
         self.P = np.zeros((4, 4))
 
-    def start(self, p_meas: float, y_meas: float, params: PMAParams) -> None:
-        """At rest at the first reading: z from the output, p the model's equilibrium pressure."""
+    def start(self, p: float, y_meas: float, params: PMAParams) -> None:
+        """At rest at the first reading (offset removed): z from the output, f = 0."""
         z = float(self.model.kind.to_length(y_meas, params))
-        p = float(self.model.plant.equilibrium_pressure(z, params))
-        self.x = np.array([p, z, 0.0, p_meas - p])
-        self.P = np.diag([5e3, 1e-5, 1e-3, 2e4]) ** 2
+        self.x = np.array([p, z, 0.0, 0.0])
+        self.P = np.diag([5e3, 1e-5, 1e-3, 2.0]) ** 2
 
     def predict(self, v_spool: float, spool: float, params: PMAParams) -> None:
-        """One step with the spool input v_spool (the state's covariance through the model's
-        Jacobian, by differences of one batched step)."""
+        """One step with the spool input v_spool (the covariance through the model's Jacobian,
+        by differences of one batched step of five columns)."""
         x = self.x
-        h = np.array([10.0, 1e-7, 1e-5])
-        cols = np.tile(x[:3, None], (1, 4))
-        cols[[0, 1, 2], [1, 2, 3]] += h
-        (p, z, zd), _ = self.model.step((cols[0], cols[1], cols[2]), spool, v_spool, params)
+        h = np.array([10.0, 1e-7, 1e-5, 1e-3])
+        cols = np.tile(x[:, None], (1, 5))
+        cols[[0, 1, 2, 3], [1, 2, 3, 4]] += h
+        self.model.force = cols[3]
+        (p, z, zd), _ = self.model.step((cols[0], cols[1], cols[2]), spool, v_spool, params, smooth=True)
+        self.model.force = float(x[3])
         new = np.stack([p, z, zd])
         jac = np.eye(4)
-        jac[:3, :3] = (new[:, 1:] - new[:, :1]) / h
+        jac[:3, :] = (new[:, 1:] - new[:, :1]) / h
         self.x = np.concatenate([new[:, 0], x[3:]])
         self.P = jac @ self.P @ jac.T + self.Q
 
-    def correct(self, p_meas: float, y_meas: float, params: PMAParams) -> None:
+    def correct(self, p: float, y_meas: float, params: PMAParams) -> None:
+        """The update with the readings (pressure with its offset removed)."""
         x = self.x
         out = self.model.kind.output
         dz = 1e-7
         y0 = float(out(x[1], params))
         hm = np.zeros((2, 4))
-        hm[0, 0] = hm[0, 3] = 1.0
+        hm[0, 0] = 1.0
         hm[1, 1] = (float(out(x[1] + dz, params)) - y0) / dz
-        innov = np.array([p_meas - (x[0] + x[3]), y_meas - y0])
+        innov = np.array([p - x[0], y_meas - y0])
         s = hm @ self.P @ hm.T + self.R
         gain = self.P @ hm.T @ np.linalg.inv(s)
         self.x = x + gain @ innov
+        self.x[1] = self.model.inside(self.x[1], params)
         self.P = (np.eye(4) - gain @ hm) @ self.P
+        self.model.force = float(self.x[3])
 
     @property
     def state(self) -> tuple[float, float, float]:
@@ -213,7 +242,7 @@ class RigFlatnessController:
         """The estimate of (p, z, z') at m = max(k - ds, 0) from the readings of step k (the
         readings before step ds are all of the state at rest at t = 0)."""
         model, m = self._model, self._m
-        p_m, y_m = float(info["p_meas"]), float(info["y_meas"])
+        p_m, y_m = float(info["p_meas"]) - self.sensors.pressure_offset, float(info["y_meas"])
         if self.observer == "ekf":
             if self._filter is None:
                 self._filter = PlantEKF(model, self.sensors)
@@ -227,10 +256,10 @@ class RigFlatnessController:
             self._filter = Observer("eso", dt=model.dt, load=model.kind.load, force_law=model.law)
             self._filter.reset(1, np.array([z]))
         z_e, zd_e, acc = (float(np.squeeze(v)) for v in self._filter.update(np.array([z]), p_m, par))
-        # the ESO's disturbance as a pressure correction: the model's z'' at p equals its a + d
-        gap = acc - float(model.acceleration((p_m, z_e, zd_e), par))
-        dfdp = float(model.law.dforce_dp(p_m, z_e, par))
-        return p_m - gap * par.ms / max(dfdp, 1e-12), z_e, zd_e
+        # the ESO's disturbance d as the force on the load that gives the model's z'' a + d
+        model.force = 0.0
+        model.force = (acc - float(model.acceleration((p_m, z_e, zd_e), par))) * par.ms
+        return p_m, z_e, zd_e
 
     def voltage(self, info: dict) -> float:
         """The command of this step, V."""
@@ -245,14 +274,13 @@ class RigFlatnessController:
             x, zdd = (info["p"], info["z"], info["zdot"]), info["zddot"]
         else:
             x, zdd = self._observe(info, par, spool_before), None
-        spool, now = self._spool_m, k - m
-        for i in range(now + model.dead):  # over the steps whose spool inputs are decided
-            if i == now:
-                self.estimate = tuple(float(np.squeeze(v)) for v in x)
-            x, spool = model.step(x, spool, self._spool_input(m + i), par)
+        # over the steps whose spool inputs are decided: to now, then to when u reaches the spool
+        now = k - m
+        x, spool = model.predict(x, self._spool_m, [self._spool_input(j) for j in range(m, k)], par)
+        self.estimate = tuple(float(np.squeeze(v)) for v in x)
+        if now + model.dead:
+            x, spool = model.predict(x, spool, [self._spool_input(j) for j in range(k, k + model.dead)], par)
             zdd = None
-        if model.dead == 0:
-            self.estimate = tuple(float(np.squeeze(v)) for v in x)
         h = model.dead * model.dt
         ref = info["ref"] if h == 0 else extrapolate_reference(info["ref"], h)
         v_now = self._law(x, zdd, ref, par)
@@ -261,7 +289,7 @@ class RigFlatnessController:
             x1 = model.plant.step(*x, v_now, par, model.dt, model.substeps)
             v_next = self._law(x1, None, extrapolate_reference(info["ref"], h + model.dt), par)
             u = u + model.tau * (inverse_deadband(v_next, model.width) - u) / model.dt
-        u = float(min(max(u, -self.u_max), self.u_max))
+        u = float(min(max(u, -self.u_max), self.u_max)) if math.isfinite(u) else 0.0  # never NaN
         self._cmds.append(u)
         return u
 

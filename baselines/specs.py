@@ -3,6 +3,8 @@
 Names:
 
 * ``flatness-oracle``, ``flatness-nominal``, ``pid``: the controllers at every env step (1 ms);
+* ``rig-flatness-oracle``, ``rig-flatness-nominal``: the flatness controller made ready for a rig
+  (``baselines.rig``: valve lag, dead time and sensing delay compensated, an EKF on the readings);
 * ``NAME@10ms`` (any period that is a whole number of env steps): the same controller asked for a
   voltage every 10 ms and held in between (zero-order hold), as the agents act;
 * a baseline sweep folder (``pma-gym sweep --kind baseline``; its ``best.yml`` names the
@@ -25,7 +27,7 @@ import yaml
 from pma_gym.scenarios import nominal_params
 from pma_gym.validation import hold_count
 
-BASES = ("flatness-oracle", "flatness-nominal", "pid")
+BASES = ("flatness-oracle", "flatness-nominal", "pid", "rig-flatness-oracle", "rig-flatness-nominal")
 SIM_DT = 1e-3
 _PERIOD = re.compile(r"^(?P<base>[a-z-]+)@(?P<ms>\d+(\.\d+)?)ms$")
 
@@ -48,6 +50,8 @@ class BaselineConfig:
             if hold_count(self.control_period, SIM_DT) is None:
                 raise ValueError(f"control period {self.control_period!r} s of {self.base!r} must be a "
                                  f"positive multiple of the {SIM_DT * 1e3:g} ms env step")
+        if self.control_period is not None and self.base.startswith("rig-"):
+            raise ValueError(f"{self.base!r} acts at every env step (its predictor buffers each command)")
         if self.poles is not None and self.base == "pid":
             raise ValueError("poles are a flatness controller's setting, not the PID's")
         if self.gains is not None and self.base != "pid":
@@ -121,6 +125,14 @@ def build(config: BaselineConfig | str, scenario: Any, base: Any = None) -> Any:
     if c.base == "pid":  # with a period its integrator steps by the period (PID.reset)
         kw = {"gains": c.gains} if c.gains is not None else {}
         policy = PID(plant=scenario.plant, control_period=c.control_period, **kw)
+    elif c.base.startswith("rig-"):  # baselines.rig: through the rig's delays and valve
+        from baselines.rig import RigFlatnessController
+
+        knowledge = c.base.rsplit("-", 1)[1]
+        kw = {"poles": c.poles} if c.poles is not None else {}
+        if knowledge == "nominal":
+            kw["params"] = nominal_params(scenario, base)
+        policy = RigFlatnessController(plant=scenario.plant, knowledge=knowledge, **kw)
     else:
         knowledge = c.base.split("-", 1)[1]
         kw = {"poles": c.poles} if c.poles is not None else {}

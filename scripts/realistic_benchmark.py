@@ -24,9 +24,12 @@ import numpy as np
 from tqdm import tqdm
 
 from baselines import PID, FlatnessController
+from baselines.rig import RigFlatnessController
 from pma_gym import metrics
 from pma_gym.apps.tables import write_csv
 from pma_gym.envs import PMAJointEnv, PMALengthEnv
+from pma_gym.model.sensors import quantize
+from pma_gym.plants import plant_kind
 from pma_gym.rollout import rollout
 from pma_gym.scenarios import SCENARIOS
 from pma_gym.scenarios.benchmark import nominal_params
@@ -36,6 +39,8 @@ RMS_FROM = 0.5  # s, as the main benchmark
 THESIS = [f"thesis-{k}" for k in range(2, 16)]
 PHYSICAL = ["physical-length", "physical-joint"]
 OBSERVER = "eso"
+EXACT = "flatness-oracle, exact state (ideal rig)"
+ONLY_RIG = (EXACT, "rig-ready flatness-nominal (ekf)")  # the --rig rows
 
 
 def policies(plant: str, scenario) -> dict[str, tuple]:
@@ -43,7 +48,7 @@ def policies(plant: str, scenario) -> dict[str, tuple]:
     nominal = nominal_params(scenario) if scenario.force_law == "thesis" else None
     law = scenario.force_law
     out = {
-        "flatness-oracle, exact state (ideal rig)": (FlatnessController(plant=plant), {}),
+        EXACT: (FlatnessController(plant=plant), {}),
         "flatness-oracle + observer": (FlatnessController(plant=plant, observer=OBSERVER), RIG),
         # the PID's own nominal parameters on the thesis geometry (as in the main benchmark), the
         # scenario's on the physical law's joint geometry, which they cannot guess
@@ -53,10 +58,13 @@ def policies(plant: str, scenario) -> dict[str, tuple]:
     if nominal is not None:
         out["flatness-nominal + observer"] = (
             FlatnessController(plant=plant, knowledge="nominal", params=nominal, observer=OBSERVER), RIG)
+        out["rig-ready flatness-nominal (ekf)"] = (
+            RigFlatnessController(plant=plant, knowledge="nominal", params=nominal), RIG)
+    out["rig-ready flatness-oracle (ekf)"] = (RigFlatnessController(plant=plant), RIG)
     return {name: (ctrl, dict(kw, force_law=law)) for name, (ctrl, kw) in out.items()}
 
 
-def run(names: list[str], agents: list[str]) -> list[dict]:
+def run(names: list[str], agents: list[str], only: list[str] | None = None) -> list[dict]:
     from pathlib import Path as _Path
 
     loaded = []
@@ -69,6 +77,7 @@ def run(names: list[str], agents: list[str]) -> list[dict]:
     for name, scenario in tqdm(tasks, desc="scenarios", file=sys.stderr):
         cls = PMALengthEnv if scenario.plant == "length" else PMAJointEnv
         pols = policies(scenario.plant, scenario)
+        pols = {k: v for k, v in pols.items() if only is None or k in only}
         if scenario.plant == "joint" and scenario.force_law == "thesis":
             pols.update({f"agent {label}": (agent, dict(RIG)) for label, agent in loaded})
         for policy, (ctrl, kw) in pols.items():
@@ -82,6 +91,9 @@ def run(names: list[str], agents: list[str]) -> list[dict]:
                 "terminated": traj.terminated, "termination_reason": traj.termination_reason or "",
                 "end_time": float(traj.t[-1]), "total_variation_u": float(np.abs(np.diff(traj.u)).sum()),
                 "wall_s": round(time.perf_counter() - t0, 3),
+                # the encoder step's own error along the run: the floor no state estimate beats
+                "encoder_floor": metrics.rms(quantize(traj.y, plant_kind(scenario.plant).output_sensor[0])[
+                    traj.t >= RMS_FROM] - traj.y[traj.t >= RMS_FROM]),
             })
     return rows
 
@@ -111,6 +123,19 @@ def markdown(rows: list[dict], command: str) -> str:
             else:
                 cells.append(f"{r['rms_error_from_0.5s']:.3g}")
         lines.append(f"| {sc} | " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def rig_ratios(rows: list[dict]) -> str:
+    """The rig-ready controller's RMS against the exact-state oracle's, beside the encoder's floor."""
+    lines = ["", "| scenario | exact state, mrad | rig-ready nominal, mrad | ratio "
+             "| encoder step floor, mrad |", "|---|---|---|---|---|"]
+    for sc in dict.fromkeys(r["scenario"] for r in rows):
+        ex, rg = (next(r for r in rows if r["scenario"] == sc and r["policy"] == p) for p in ONLY_RIG)
+        e_ex, e_rg = ex["rms_error_from_0.5s"], rg["rms_error_from_0.5s"]
+        cell = (f"ended at {rg['end_time']:.2f} s | -" if rg["terminated"]
+                else f"{e_rg * 1e3:.2f} | {e_rg / e_ex:.2f}")
+        lines.append(f"| {sc} | {e_ex * 1e3:.2f} | {cell} | {ex['encoder_floor'] * 1e3:.2f} |")
     return "\n".join(lines) + "\n"
 
 
@@ -146,18 +171,24 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--out", default="out/realistic", help="output folder (default: out/realistic)")
     ap.add_argument("--quick", action="store_true", help="4 scenarios only")
+    ap.add_argument("--rig", action="store_true",
+                    help="thesis-6 ... thesis-15 only: exact-state oracle and rig-ready nominal flatness")
     ap.add_argument("--agent", nargs="+", action="extend", default=[], metavar="DIR",
                     help="agent folders trained on this rig (`pma-gym train ... --hp env_kwargs=...`); "
                          "only folders you made or trust")
     args = ap.parse_args(argv)
     names = ["thesis-3", "thesis-7", *PHYSICAL] if args.quick else THESIS + PHYSICAL
+    only = None
+    if args.rig:
+        names, only = THESIS[4:], list(ONLY_RIG)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    rows = run(names, args.agent)
-    command = "python scripts/realistic_benchmark.py" + (f" --out {args.out}" if args.out else "") + (
-        " --quick" if args.quick else "") + "".join(f" --agent {a}" for a in args.agent)
+    rows = run(names, args.agent, only)
+    flags = (" --quick" if args.quick else "") + (" --rig" if args.rig else "")
+    command = "python scripts/realistic_benchmark.py" + (f" --out {args.out}" if args.out else "") + flags + (
+        "".join(f" --agent {a}" for a in args.agent))
     write_csv(out / "runs.csv", rows)
-    (out / "README.md").write_text(markdown(rows, command))
+    (out / "README.md").write_text(markdown(rows, command) + (rig_ratios(rows) if args.rig else ""))
     plot(out / "rms_realistic.png", rows)
     print(f"wrote {out / 'README.md'}, runs.csv and rms_realistic.png ({len(rows)} runs)")
     return 0
