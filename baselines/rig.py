@@ -302,3 +302,44 @@ class RigFlatnessController:
 
     def act(self, obs: np.ndarray, info: dict) -> np.ndarray:
         return np.array([self.voltage(info)], dtype=np.float32)
+
+
+def compare_observers(scenario: str, knowledge: str = "oracle", t_end: float | None = None) -> list[dict]:
+    """Each of ``RIG_OBSERVERS`` in the rig-ready controller on ``scenario`` with the realistic
+    sensors and valve: RMS tracking error from 0.5 s and RMS error of the current-state estimate
+    (p, z, z') from 1 s, or where the run ended."""
+    from pma_gym.scenarios import SCENARIOS, nominal_params
+
+    sc = SCENARIOS[scenario]
+    rows = []
+    for name in RIG_OBSERVERS:
+        env = plant_kind(sc.plant).env_class(scenario=sc, sensors="realistic", valve_dynamics="realistic")
+        kw = {"params": nominal_params(sc)} if knowledge == "nominal" else {}
+        ctrl = RigFlatnessController(plant=sc.plant, knowledge=knowledge, observer=name, **kw)
+        obs, info = env.reset(seed=0)
+        ctrl.reset(env)
+        err, est, done = [], [], False
+        while not done and info["t"] < (t_end or sc.duration):
+            action = ctrl.act(obs, info)
+            if info["t"] >= 1.0:
+                est.append(np.subtract(ctrl.estimate, (info["p"], info["z"], info["zdot"])))
+            obs, _, done, truncated, info = env.step(action)
+            done = done or truncated
+            if info["t"] >= 0.5:
+                err.append(info["error"])
+        ended = info.get("termination_reason")
+        e = np.sqrt(np.mean(np.square(est), axis=0))
+        rows.append({"observer": name, "rms_error": float(np.sqrt(np.mean(np.square(err)))),
+                     "ended": f"{info['t']:.2f} s ({ended})" if ended else "", "rms_p": e[0], "rms_z": e[1],
+                     "rms_zdot": e[2]})
+    return rows
+
+
+if __name__ == "__main__":  # python -m baselines.rig SCENARIO [oracle|nominal]
+    import sys
+
+    print("| observer | RMS error from 0.5 s | ended | p estimate, Pa | z estimate, um | z' estimate, mm/s |")
+    print("|---|---|---|---|---|---|")
+    for r in compare_observers(sys.argv[1], *sys.argv[2:3]):
+        print(f"| {r['observer']} | {r['rms_error']:.3g} | {r['ended'] or '-'} | {r['rms_p']:.0f} | "
+              f"{r['rms_z'] * 1e6:.2f} | {r['rms_zdot'] * 1e3:.3f} |")
