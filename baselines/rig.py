@@ -313,7 +313,7 @@ def compare_observers(scenario: str, knowledge: str = "oracle", t_end: float | N
     sc = SCENARIOS[scenario]
     rows = []
     for name in RIG_OBSERVERS:
-        env = plant_kind(sc.plant).env_class(scenario=sc, sensors="realistic", valve_dynamics="realistic")
+        env = plant_kind(sc.plant).env_class()(scenario=sc, sensors="realistic", valve_dynamics="realistic")
         kw = {"params": nominal_params(sc)} if knowledge == "nominal" else {}
         ctrl = RigFlatnessController(plant=sc.plant, knowledge=knowledge, observer=name, **kw)
         obs, info = env.reset(seed=0)
