@@ -94,3 +94,15 @@ def test_observer_on_the_realistic_rig_is_within_the_noise_bounds(name):
     assert rms[0] < 3000.0
     assert rms[1] < 2.0 * reading
     assert rms[2] < math.sqrt(2.0) * reading / 5e-3
+
+
+def test_rig_baselines_are_selectable_by_name():
+    from baselines import specs
+
+    sc = SCENARIOS["thesis-6"]
+    ctrl = specs.build("rig-flatness-nominal", sc)
+    assert isinstance(ctrl, RigFlatnessController) and ctrl.knowledge == "nominal"
+    assert ctrl.params == nominal_params(sc)
+    assert specs.build("rig-flatness-oracle", sc).knowledge == "oracle"
+    with pytest.raises(ValueError, match="every env step"):
+        specs.parse("rig-flatness-oracle@10ms")
