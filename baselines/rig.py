@@ -306,16 +306,19 @@ class RigFlatnessController:
 
 def compare_observers(scenario: str, knowledge: str = "oracle", t_end: float | None = None) -> list[dict]:
     """Each of ``RIG_OBSERVERS`` in the rig-ready controller on ``scenario`` with the realistic
-    sensors and valve: RMS tracking error from 0.5 s and RMS error of the current-state estimate
-    (p, z, z') from 1 s, or where the run ended."""
+    sensors and valve, and exact state feedback (ideal sensors) through the realistic valve: RMS
+    tracking error from 0.5 s and RMS error of the current-state estimate (p, z, z') from 1 s,
+    or where the run ended."""
     from pma_gym.scenarios import SCENARIOS, nominal_params
 
     sc = SCENARIOS[scenario]
     rows = []
-    for name in RIG_OBSERVERS:
-        env = plant_kind(sc.plant).env_class()(scenario=sc, sensors="realistic", valve_dynamics="realistic")
+    for name in (*RIG_OBSERVERS, "exact state"):
+        sensors = "ideal" if name == "exact state" else "realistic"
+        env = plant_kind(sc.plant).env_class()(scenario=sc, sensors=sensors, valve_dynamics="realistic")
         kw = {"params": nominal_params(sc)} if knowledge == "nominal" else {}
-        ctrl = RigFlatnessController(plant=sc.plant, knowledge=knowledge, observer=name, **kw)
+        ctrl = RigFlatnessController(plant=sc.plant, knowledge=knowledge, observer=name.replace(
+            "exact state", "ekf"), **kw)
         obs, info = env.reset(seed=0)
         ctrl.reset(env)
         err, est, done = [], [], False
