@@ -36,7 +36,8 @@ class PlantKind:
     Attributes:
         name: ``"length"`` (a mass lifted vertically) or ``"joint"`` (the lower link of a joint).
         env_id: the registered Gymnasium id; ``entry_point`` / ``vector_entry_point`` its classes.
-        load: the load model's registry name (``pma_gym.model.load.LOADS``).
+        load: the load model's registry name (``pma_gym.model.load.LOADS``), or its load force
+            F_load(z, params) itself (a kind defined outside this table).
         output_scale: (y centre, y span, y', y'', y''', error) that scale the observation entries.
         settling_band: the error band of the onset and recovery metrics, output units.
         output_unit: the unit of the output y.
@@ -62,7 +63,7 @@ class PlantKind:
     env_id: str
     entry_point: str
     vector_entry_point: str
-    load: str
+    load: str | Callable[..., Any]
     output_scale: tuple[float, float, float, float, float, float]
     settling_band: float
     output_unit: str
@@ -85,7 +86,7 @@ class PlantKind:
     @property
     def load_force(self) -> Callable[[Any, PMAParams], Any]:
         """The load force F_load(z, params) of the kind's load model, N."""
-        return _load.LOADS[self.load]
+        return self.load if callable(self.load) else _load.LOADS[self.load]
 
     @property
     def output_is_length(self) -> bool:

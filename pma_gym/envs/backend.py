@@ -8,13 +8,15 @@ returns an object with
 * ``single(...)``: one plant as floats in one compiled call, used by the single env on numba
   (the loop body of ``step``: the same functions, so the same numbers as plant i of a batch).
 
-numba compiles the rules' own functions (their ``np`` replaced as ``pma_gym.model.fast`` does
-for the model), so nothing of the step is written twice.
+Both are made from the plant kind's own functions (``kind.load_force``, ``kind.output``, ...), the
+force law's and the valve's: ``rules.make_rules`` on numpy (or on floats), and on numba's scalar
+stand-in with ``fast.make_kernels`` for the integrator, compiled once per (kind, valve,
+integrator, force law). So nothing of the step is written twice, and a plant kind defined
+anywhere gets both backends.
 """
 
 from __future__ import annotations
 
-import hashlib
 import math
 import types
 from collections.abc import Callable
@@ -22,15 +24,16 @@ from typing import Any
 
 import numpy as np
 
-from pma_gym.envs import rules as _rules
+from pma_gym.envs import rules
 from pma_gym.model import fast
 from pma_gym.model.friction import karnopp_stuck
+from pma_gym.model.integrators import INTEGRATORS
 from pma_gym.model.muscle import FORCE_LAWS, ForceLaw, resolve_force_law
-from pma_gym.model.plant import Plant
+from pma_gym.model.plant import Plant, net_force, slip_acceleration
+from pma_gym.model.valve import VALVES
 from pma_gym.plants import PlantKind, plant_of_load
 
 BACKENDS = ("auto", "numba", "numpy")
-_RULES = ("range_code", "outcome", "_bound", "observation", "reward", "after_transition")
 
 
 def compilable(valve: Any, integrator: Any, force_law: Any = "thesis") -> bool:
@@ -66,27 +69,20 @@ def select_backend(backend: str, valve: Any = "thesis", integrator: Any = "rk4",
     return "numba" if fast.HAVE_NUMBA else "numpy"
 
 
-def _plant_globals(kind: PlantKind, law: ForceLaw, compiled: bool) -> dict[str, Any]:
-    """The per-plant names of ``rules``: load force, force law, the kind's output map, ``STRAIGHTENS``."""
-    fns: dict[str, Callable] = {
+def _rule_functions(kind: PlantKind, law: ForceLaw, compile_: Callable[[Callable], Any]) -> dict[str, Any]:
+    """The plant's functions the rules take (``rules.make_rules``): the kind's load force and
+    output map, the force law's force and lengths, the model's net force, slip acceleration and
+    Karnopp stick test, each through ``compile_`` (numba's, or none for numpy)."""
+    fns = {
         "load_force": kind.load_force, "muscle_force": law.force, "lengths": law.lengths,
-        "output": kind.output, "output_rate": kind.output_rate,
+        "output": kind.output, "output_rate": kind.output_rate, "net_force": net_force,
+        "slip_acceleration": slip_acceleration, "stick_test": karnopp_stuck,
     }
-    if compiled:
-        fns = {name: fast.jit_model(fn) for name, fn in fns.items()}
-    return dict(fns, STRAIGHTENS=kind.straightens)
+    return dict({name: compile_(fn) for name, fn in fns.items()}, straightens=kind.straightens)
 
 
-def bind_rules(glb: dict[str, Any], wrap: Callable[[Callable, dict], Any]) -> Any:
-    """The rules' functions re-bound to globals ``glb`` (plus the plant's names), each passed
-    through ``wrap(fn, glb)`` (identity-like for numpy, a numba compile for numba)."""
-    for name in _RULES:
-        glb[name] = wrap(getattr(_rules, name), glb)
-    return types.SimpleNamespace(**{name: glb[name] for name in _RULES})
-
-
-def _numpy_clone(fn: Callable, glb: dict) -> Callable:
-    return types.FunctionType(fn.__code__, glb, fn.__name__, fn.__defaults__, fn.__closure__)
+def _same(fn: Callable) -> Callable:
+    return fn
 
 
 def _scalar_where(cond: Any, a: Any, b: Any) -> Any:
@@ -122,11 +118,11 @@ class NumpyStepper:
 
     def __init__(self, kind: PlantKind, valve: Any, integrator: Any, force_law: Any = "thesis") -> None:
         self._friction = _KarnoppWhere()
-        self.plant = Plant(load=kind.load, valve=valve, friction=self._friction, integrator=integrator,
+        self.plant = Plant(load=kind.load_force, valve=valve, friction=self._friction, integrator=integrator,
                            force_law=force_law)
-        glb = dict(vars(_rules), **_plant_globals(kind, self.plant.law, False))
-        self.rules = bind_rules(glb, _numpy_clone)
-        self._float_rules = bind_rules(dict(glb, np=_np_floats), _numpy_clone)
+        fns = _rule_functions(kind, self.plant.law, _same)
+        self.rules = rules.make_rules(np, **fns)
+        self._float_rules = rules.make_rules(_np_floats, **fns)
         self._float_par: tuple[bytes, Any] = (b"", None)
 
     def _floats(self, table: np.ndarray) -> Any:
@@ -170,52 +166,56 @@ class NumpyStepper:
         return (*(np.asarray(v) for v in out[:-1]), obs)
 
 
-# ---- numba templates, bound per plant by ``NumbaStepper`` (the names below are set in their globals)
-transition = after_transition = None
+def _compiled_step(transition: Any, after_transition: Any, key: str) -> tuple[Any, Any]:
+    """``(single, finish)``: one plant's step in one compiled call, and the rules of N plants
+    after the batch integrator, as closures over the compiled ``transition`` and rules."""
 
+    @fast.jit_closure(key)
+    def single(p, z, zdot, u, u_prev, u_plant, c_step, c_out, dt, substeps, karnopp, at_reset, k, n_steps,
+               r0, r1, r2, r3, scale, u_max, weights, penalty):
+        """One plant's step in one call: the loop body of ``finish`` after ``transition``."""
+        p1, z1, v1 = transition(p, z, zdot, u_plant, c_step, 0, dt, substeps, karnopp)
+        code, stuck, p1, z1, v1, acc, y, e, r, te, tr, o = after_transition(
+            p1, z1, v1, p, z, zdot, fast._par(c_out, 0), karnopp, at_reset, k, n_steps, r0, r1, r2, r3, u,
+            u_prev, scale, u_max, weights, penalty)
+        obs = np.empty(9, dtype=np.float32)
+        obs[0], obs[1], obs[2], obs[3], obs[4], obs[5], obs[6], obs[7], obs[8] = o
+        return code, stuck, p1, z1, v1, acc, y, e, r, te, tr, obs
 
-def _t_single(p, z, zdot, u, u_prev, u_plant, c_step, c_out, dt, substeps, karnopp, at_reset, k, n_steps, r0,
-              r1, r2, r3, scale, u_max, weights, penalty):
-    """One plant's step in one call: the loop body of ``_t_finish`` after ``transition``."""
-    p1, z1, v1 = transition(p, z, zdot, u_plant, c_step, 0, dt, substeps, karnopp)
-    code, stuck, p1, z1, v1, acc, y, e, r, te, tr, o = after_transition(
-        p1, z1, v1, p, z, zdot, fast._par(c_out, 0), karnopp, at_reset, k, n_steps, r0, r1, r2, r3, u, u_prev,
-        scale, u_max, weights, penalty)
-    obs = np.empty(9, dtype=np.float32)
-    obs[0], obs[1], obs[2], obs[3], obs[4], obs[5], obs[6], obs[7], obs[8] = o
-    return code, stuck, p1, z1, v1, acc, y, e, r, te, tr, obs
+    @fast.jit_closure(key, noalias=True)
+    def finish(p, z, zdot, p0, z0, zdot0, c, karnopp, at_reset, k, n_steps, ref, u, u_prev, scale, u_max,
+               weights, penalty, code, stuck, zddot, y, error, reward, terminated, truncated, obs_t):
+        """``after_transition`` of N plants into the given arrays (state in place, observation as the
+        rows of ``obs_t`` (9, N): contiguous rows vectorise, the (N, 9) layout's stride-9 stores do
+        not)."""
+        for i in range(p.shape[0]):
+            cd, s, pi, zi, vi, acc, yy, e, r, te, tr, o = after_transition(
+                p[i], z[i], zdot[i], p0[i], z0[i], zdot0[i], fast._par(c, i), karnopp[i], at_reset[i],
+                k[i], n_steps[i], ref[0, i], ref[1, i], ref[2, i], ref[3, i], u[i], u_prev[i], scale, u_max,
+                weights, penalty)
+            p[i], z[i], zdot[i], code[i], stuck[i], zddot[i], y[i], error[i] = pi, zi, vi, cd, s, acc, yy, e
+            reward[i], terminated[i], truncated[i] = r, te, tr
+            obs_t[0, i], obs_t[1, i], obs_t[2, i], obs_t[3, i], obs_t[4, i] = o[0], o[1], o[2], o[3], o[4]
+            obs_t[5, i], obs_t[6, i], obs_t[7, i], obs_t[8, i] = o[5], o[6], o[7], o[8]
 
-
-def _t_finish(p, z, zdot, p0, z0, zdot0, c, karnopp, at_reset, k, n_steps, ref, u, u_prev, scale, u_max,
-              weights, penalty, code, stuck, zddot, y, error, reward, terminated, truncated, obs_t):
-    """``after_transition`` of N plants into the given arrays (state in place, observation as the
-    rows of ``obs_t`` (9, N): contiguous rows vectorise, the (N, 9) layout's stride-9 stores do not)."""
-    for i in range(p.shape[0]):
-        cd, s, pi, zi, vi, acc, yy, e, r, te, tr, o = after_transition(
-            p[i], z[i], zdot[i], p0[i], z0[i], zdot0[i], fast._par(c, i), karnopp[i], at_reset[i], k[i],
-            n_steps[i], ref[0, i], ref[1, i], ref[2, i], ref[3, i], u[i], u_prev[i], scale, u_max, weights,
-            penalty)
-        p[i], z[i], zdot[i], code[i], stuck[i], zddot[i], y[i], error[i] = pi, zi, vi, cd, s, acc, yy, e
-        reward[i], terminated[i], truncated[i] = r, te, tr
-        obs_t[0, i], obs_t[1, i], obs_t[2, i], obs_t[3, i], obs_t[4, i] = o[0], o[1], o[2], o[3], o[4]
-        obs_t[5, i], obs_t[6, i], obs_t[7, i], obs_t[8, i] = o[5], o[6], o[7], o[8]
+    return single, finish
 
 
 class NumbaStepper:
-    """The step compiled with numba: the model's integrator kernels, then the compiled rules."""
+    """The step compiled with numba: the model's integrator kernels, then the compiled rules, all
+    made from the plant kind's own functions (``fast.make_kernels``, ``rules.make_rules``)."""
 
     backend = "numba"
 
     def __init__(self, kind: PlantKind, valve: str, integrator: str, force_law: str = "thesis") -> None:
-        kern = fast.kernels(kind.load, valve, integrator, force_law)
-        tag = f"{kind.name}_{valve}_{integrator}_{force_law}_{_source_tag()}"
-        glb = dict(vars(_rules), np=fast._np_scalar, **_plant_globals(kind, FORCE_LAWS[force_law], True))
-        for name in ("net_force", "slip_acceleration", "karnopp_stuck"):
-            glb[name] = fast.jit_model(getattr(_rules, name))
-        self.rules = bind_rules(glb, lambda fn, g: fast._clone(fn, g, tag, inline=True))
-        tglb = dict(globals(), transition=kern.step, after_transition=glb["after_transition"])
-        self.single = fast._clone(_t_single, tglb, tag)
-        self._finish = fast._clone(_t_finish, tglb, tag, noalias=True)
+        law = FORCE_LAWS[force_law]
+        kern = fast.make_kernels(kind.load_force, VALVES[valve], law.force, INTEGRATORS[integrator])
+        fns = _rule_functions(kind, law, fast.jit_model)
+        key = fast.source_hash(rules.make_rules, _compiled_step, kind.load_force, kind.output,
+                               kind.output_rate, law.force, law.lengths, VALVES[valve])
+        key += f"{integrator}{kind.straightens}"
+        self.rules = rules.make_rules(fast.scalar_np, **fns, jit=fast.jit_closure(key, inline=True))
+        self.single, self._finish = _compiled_step(kern.step, self.rules.after_transition, key)
         self._batch, self._batch_parallel = kern.step_batch, kern.step_batch_parallel
 
     def step(self, p, z, zdot, u, u_prev, u_plant, c_step, c_out, karnopp, at_reset, k, n_steps, ref,
@@ -236,16 +236,6 @@ class NumbaStepper:
         return code, stuck, p, z, zdot, zddot, y, error, reward, terminated, truncated, obs_t.T.copy()
 
 
-def _source_tag() -> str:
-    """Part of every compiled name: numba's disk cache keys a function by its own file only, so
-    the model's and the rules' sources are hashed in (an env or docstring edit elsewhere is not)."""
-    h = hashlib.sha1(fast._HASH.encode())
-    for path in (_rules.__file__, __file__):
-        with open(path, "rb") as fh:
-            h.update(fh.read())
-    return h.hexdigest()[:12]
-
-
 _STEPPERS: dict[tuple, Any] = {}
 
 
@@ -257,7 +247,8 @@ def stepper(kind: PlantKind | str, valve: Any, integrator: Any, backend: str, fo
     kind = plant_of_load(kind) if isinstance(kind, str) else kind
     if backend == "numpy":
         return NumpyStepper(kind, valve, integrator, force_law)
-    key = (kind, valve, integrator, _law_name(force_law))
+    law = _law_name(force_law)
+    key = (kind.load_force, kind.output, kind.output_rate, kind.straightens, valve, integrator, law)
     if key not in _STEPPERS:
-        _STEPPERS[key] = NumbaStepper(*key)
+        _STEPPERS[key] = NumbaStepper(kind, valve, integrator, law)
     return _STEPPERS[key]

@@ -2,17 +2,20 @@
 
 The physics lives once, in ``pma_gym.model`` (valve, muscle, load, friction, plant), as small
 numpy functions of a ``PMAParams``. This module compiles *those same Python functions* with
-numba: each function's code object is re-bound to a globals dict in which
+numba (``jit_model``): each model function is compiled with
 
-* the other model functions it calls are replaced by their compiled versions,
-* ``np`` is a module that is numpy except for the few array idioms that have a scalar meaning
+* the other model functions it calls replaced by their compiled versions,
+* ``np`` meaning ``scalar_np``: numpy except for the few array idioms that have a scalar meaning
   (``np.where(c, a, b)`` -> ``a if c else b``, ``np.clip``, ``np.ones_like``, ``np.asarray``)
   and for ``np.power``, ``np.sqrt``, ``np.arccos``, which are ``fast_math``'s vectorisable ones,
 
 and ``PMAParams`` is replaced by a namedtuple ``ParTuple`` with the same attribute names (the
 fields of Table 4.1, the derived a1..a10 and ``z_upper``), built inside the kernel from one row
-of a float64 array (``pack_params``). The integrator step mirrors ``Plant.step`` with
-``rk4_step``/``euler_step`` operation for operation.
+of a float64 array (``pack_params``). ``make_kernels`` builds the integrator step of a plant from
+the functions it is given (a load force, a valve, a force law, the friction test, the
+integrator) as closures over their compiled versions; it mirrors ``Plant.step`` with
+``rk4_step``/``euler_step`` operation for operation. Closures are cached on disk under one
+source hash (``source_hash``, ``jit_closure``).
 
 The batch kernels loop over plants with every model function inlined and no branch LLVM cannot
 turn into a select, so that loop runs as SIMD code (4 plants per instruction with AVX2).
@@ -150,6 +153,7 @@ if HAVE_NUMBA:
     _np_scalar.sqrt = fast_math.sqrt
     _np_scalar.arccos = fast_math.arccos
     _np_scalar.nan_to_num = _nan_to_num
+    scalar_np = _np_scalar  # the array namespace of compiled code (``rules.make_rules``'s ``xp``)
 
     @_njit
     def _never_stuck(zdot, f_net, params):  # friction.never_stuck on one plant
@@ -157,18 +161,24 @@ if HAVE_NUMBA:
 
     _OVERRIDES: dict[Callable, Any] = {_friction.never_stuck: _never_stuck}
 
-    def _source_hash() -> str:
-        """Hash of the model's source files: part of every compiled name, so numba's on-disk cache
-        (keyed by the compiled function's own file only) never serves code inlined from an older
-        version of another model file."""
+    def source_hash(*fns: Callable) -> str:
+        """The one source hash: of the model's files and of the files the functions ``fns`` are
+        written in (with their names). numba's disk cache keys a compiled function by its own file
+        only, so code it inlines from another file is hashed into its cache key here."""
         h = hashlib.sha1()
         for mod in (_valve, _muscle, _load, _friction, _plant, _integrators, _params, fast_math,
                     sys.modules[__name__]):
             with open(mod.__file__, "rb") as fh:
                 h.update(fh.read())
+        for fn in fns:
+            fn = getattr(fn, "py_func", fn)  # a compiled function: the Python one it is made from
+            code = fn.__code__
+            h.update(f"{fn.__module__}.{fn.__qualname__}:{code.co_firstlineno}".encode())
+            with open(code.co_filename, "rb") as fh:
+                h.update(fh.read())
         return h.hexdigest()[:12]
 
-    _HASH = _source_hash()
+    _HASH = source_hash()
 
     class _NoAliasCompiler(numba.core.compiler.Compiler):
         """numba's pipeline with the pointer arguments marked ``noalias`` (as numba does for its
@@ -179,23 +189,47 @@ if HAVE_NUMBA:
             flags.noalias = True
             super().__init__(typingctx, targetctx, library, args, return_type, flags, locals)
 
-    def _clone(fn: Callable, glb: dict, tag: str, parallel: bool = False, inline: bool = False,
-               noalias: bool = False) -> Any:
-        """``fn``'s code bound to the globals ``glb``, numba-compiled (cached on disk by name).
+    def _clone(fn: Callable, glb: dict, tag: str, inline: bool = False) -> Any:
+        """``fn``'s code bound to the globals ``glb``, numba-compiled (cached on disk by name)."""
+        clone = types.FunctionType(fn.__code__, glb, fn.__name__, fn.__defaults__, fn.__closure__)
+        clone.__qualname__ = f"{fn.__qualname__}_{tag}{_HASH}"
+        return numba.njit(cache=True, nogil=True, error_model="numpy", forceinline=inline)(clone)
+
+    class _KeyedCache(numba.core.caching.FunctionCache):
+        """numba's disk cache for a closure, indexed by a key of ours: numba's own index key pickles
+        the closure's cells, and a compiled function's pickle carries an id new in every process."""
+
+        def __init__(self, py_func: Callable, key: str) -> None:
+            super().__init__(py_func)
+            self._key = key
+
+        def _index_key(self, sig, codegen):
+            return (sig, codegen.magic_tuple(), (hashlib.sha256(self._py_func.__code__.co_code).hexdigest(),
+                                                 self._key))
+
+    def jit_closure(key: str, inline: bool = False, noalias: bool = False, parallel: bool = False
+                    ) -> Callable[[Callable], Any]:
+        """A decorator compiling a closure over compiled functions (a kernel factory's), cached on
+        disk under ``key`` (``source_hash`` of what it inlines, and the configuration).
 
         ``inline``: LLVM's ``alwaysinline`` (numba's ``forceinline``): LLVM's own cost model leaves
         the larger model functions as calls, and only a fully inlined loop over plants vectorises.
         ``noalias``: the array arguments are promised not to overlap (callers pass distinct arrays).
         """
-        clone = types.FunctionType(fn.__code__, glb, fn.__name__, fn.__defaults__, fn.__closure__)
-        clone.__qualname__ = f"{fn.__qualname__}_{tag}{_HASH}"
-        return numba.njit(cache=True, nogil=True, error_model="numpy", parallel=parallel,
-                          forceinline=inline, pipeline_class=_NoAliasCompiler if noalias else None)(clone)
+        def compile_(fn: Callable) -> Any:
+            out = numba.njit(nogil=True, error_model="numpy", parallel=parallel, forceinline=inline,
+                             pipeline_class=_NoAliasCompiler if noalias else None)(fn)
+            out._cache = _KeyedCache(fn, key)
+            return out
+        return compile_
 
     _COMPILED: dict[Callable, Any] = {}
 
     def jit_model(fn: Callable) -> Any:
-        """numba-compile a model function (and the model functions it calls) for scalar inputs."""
+        """numba-compile a model function (and the model functions it calls) for scalar inputs.
+
+        The model's functions are numpy code of a ``PMAParams`` (``pma_gym.model``); compiled, the
+        name ``np`` in them means ``_np_scalar``, numpy's scalar meaning (the one re-binding left)."""
         if fn in _OVERRIDES:
             return _OVERRIDES[fn]
         if fn in _COMPILED:
@@ -217,89 +251,89 @@ if HAVE_NUMBA:
                         c[17, i], c[18, i], c[19, i], c[20, i], c[21, i], c[22, i], c[23, i], c[24, i],
                         c[25, i], c[26, i], c[27, i], c[28, i])
 
-    # ---- kernel templates: plain functions whose globals (load_force, mass_flow, JOINT, RK4, ...)
-    # ---- are bound per plant by ``kernels``; numba treats the bools as compile-time constants
-    load_force = mass_flow = muscle_force = karnopp = net_force = state_derivative = None
-    derivative = substep = step = None
-    JOINT = RK4 = False
-    prange = range
-
-    def _t_derivative(p, z, zdot, u, par, stuck):  # Plant.derivative
-        mdot = mass_flow(u, p, par)
-        f_net = net_force(load_force(z, par), muscle_force(p, z, par), z, par)
-        return state_derivative(p, z, zdot, mdot, f_net, stuck, par)
-
-    def _t_substep(p, z, zdot, u, par, h, is_karnopp):
-        """One substep of Plant.step with rk4_step / euler_step, operation for operation."""
-        f_net = net_force(load_force(z, par), muscle_force(p, z, par), z, par)  # the first stage's too
-        s = karnopp(zdot, f_net, par) if is_karnopp else False  # Plant.stuck
-        zdot = 0.0 if s else zdot
-        k1 = state_derivative(p, z, zdot, mass_flow(u, p, par), f_net, s, par)  # derivative
-        if RK4:
-            k2 = derivative(p + 0.5 * h * k1[0], z + 0.5 * h * k1[1], zdot + 0.5 * h * k1[2], u, par, s)
-            k3 = derivative(p + 0.5 * h * k2[0], z + 0.5 * h * k2[1], zdot + 0.5 * h * k2[2], u, par, s)
-            k4 = derivative(p + h * k3[0], z + h * k3[1], zdot + h * k3[2], u, par, s)
-            w = h / 6.0
-            p = p + w * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0])
-            z = z + w * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1])
-            zdot = zdot + w * (k1[2] + 2.0 * k2[2] + 2.0 * k3[2] + k4[2])
-            return p, z, zdot
-        return p + h * k1[0], z + h * k1[1], zdot + h * k1[2]
-
-    def _t_step(p, z, zdot, u, c, i, dt, substeps, is_karnopp):
-        """Plant.step of plant ``i``: ``substeps`` substeps of dt/substeps."""
-        par = _par(c, i)
-        h = dt / substeps
-        for _ in range(substeps):
-            p, z, zdot = substep(p, z, zdot, u, par, h, is_karnopp)
-        return p, z, zdot
-
-    def _t_step_batch(p, z, zdot, u, c, dt, substeps, is_karnopp):
-        """Step N plants in place, the substep loop outside the loop over plants: that inner loop
-        has no branch LLVM cannot turn into selects, so it runs as SIMD code over plants
-        (``prange``: numba's parallel loop in the threaded variant)."""
-        h = dt / substeps
-        for _ in range(substeps):
-            for i in prange(p.shape[0]):
-                p[i], z[i], zdot[i] = substep(p[i], z[i], zdot[i], u[i], _par(c, i), h, is_karnopp[i])
-
-    _TEMPLATES = {
-        "derivative": _t_derivative, "substep": _t_substep, "step": _t_step, "step_batch": _t_step_batch,
-    }
-    _INLINED = ("derivative", "substep", "step")  # called from loops over plants
     _KERNELS: dict[tuple, Any] = {}
 
-    def kernels(load: str, valve: str, integrator: str, force_law: str = "thesis") -> types.SimpleNamespace:
-        """The compiled integrator step: ``step`` (one plant) and ``step_batch`` (N plants, in place).
+    def make_kernels(load_force: Callable, mass_flow: Callable, muscle_force: Callable, integrator: Callable,
+                     stuck: Callable = _friction.karnopp_stuck) -> types.SimpleNamespace:
+        """The compiled integrator step of the plant made of these model functions: ``step`` (one
+        plant) and ``step_batch`` / ``step_batch_parallel`` (N plants, in place).
 
-        ``load``, ``valve``, ``integrator`` are registry names (``Plant``'s arguments). Parameters
-        come as a ``(N_PAR, N)`` table (``pack_params`` columns); plant ``i`` uses column ``i``.
-        Compiled on first use and cached on disk by numba.
+        ``load_force(z, params)``, ``mass_flow(u, p, params)``, ``muscle_force(p, z, params)`` and the
+        stick test ``stuck(zdot, f_net, params)`` are numpy functions (``Plant``'s parts: a plant
+        kind's load force, a valve, a force law's force, the friction law); ``integrator`` is
+        ``rk4_step`` or ``euler_step``. Parameters come as a ``(N_PAR, N)`` table (``pack_params``
+        columns); plant ``i`` uses column ``i``. Compiled once per set of functions (on disk too).
         """
-        key = (load, valve, integrator, force_law)
-        if key in _KERNELS:
-            return _KERNELS[key]
-        if integrator not in ("rk4", "euler"):
+        key = (load_force, mass_flow, muscle_force, integrator, stuck)
+        if key not in _KERNELS:
+            if integrator not in (_integrators.rk4_step, _integrators.euler_step):
+                raise ValueError(f"integrator {integrator!r}: the kernels have rk4_step and euler_step")
+            tag = source_hash(load_force, mass_flow, muscle_force, stuck, make_kernels) + integrator.__name__
+            _KERNELS[key] = _build_kernels(
+                jit_model(load_force), jit_model(mass_flow), jit_model(muscle_force), jit_model(stuck),
+                jit_model(_plant.net_force), jit_model(_plant.state_derivative),
+                integrator is _integrators.rk4_step, tag)
+            _warm_up(_KERNELS[key])
+        return _KERNELS[key]
+
+    def _build_kernels(load_force, mass_flow, muscle_force, stuck, net_force, state_derivative, rk4: bool,
+                       tag: str) -> types.SimpleNamespace:
+        """The kernels as closures over the compiled model functions (``make_kernels``)."""
+        inline = jit_closure(tag, inline=True)
+
+        @inline
+        def derivative(p, z, zdot, u, par, s):  # Plant.derivative
+            f_net = net_force(load_force(z, par), muscle_force(p, z, par), z, par)
+            return state_derivative(p, z, zdot, mass_flow(u, p, par), f_net, s, par)
+
+        @inline
+        def substep(p, z, zdot, u, par, h, is_karnopp):
+            """One substep of Plant.step with rk4_step / euler_step, operation for operation."""
+            f_net = net_force(load_force(z, par), muscle_force(p, z, par), z, par)  # the first stage's too
+            s = stuck(zdot, f_net, par) if is_karnopp else False  # Plant.stuck
+            zdot = 0.0 if s else zdot
+            k1 = state_derivative(p, z, zdot, mass_flow(u, p, par), f_net, s, par)  # derivative
+            if rk4:
+                k2 = derivative(p + 0.5 * h * k1[0], z + 0.5 * h * k1[1], zdot + 0.5 * h * k1[2], u, par, s)
+                k3 = derivative(p + 0.5 * h * k2[0], z + 0.5 * h * k2[1], zdot + 0.5 * h * k2[2], u, par, s)
+                k4 = derivative(p + h * k3[0], z + h * k3[1], zdot + h * k3[2], u, par, s)
+                w = h / 6.0
+                p = p + w * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0])
+                z = z + w * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1])
+                zdot = zdot + w * (k1[2] + 2.0 * k2[2] + 2.0 * k3[2] + k4[2])
+                return p, z, zdot
+            return p + h * k1[0], z + h * k1[1], zdot + h * k1[2]
+
+        @inline
+        def step(p, z, zdot, u, c, i, dt, substeps, is_karnopp):
+            """Plant.step of plant ``i``: ``substeps`` substeps of dt/substeps."""
+            par = _par(c, i)
+            h = dt / substeps
+            for _ in range(substeps):
+                p, z, zdot = substep(p, z, zdot, u, par, h, is_karnopp)
+            return p, z, zdot
+
+        def batch(loop: Callable) -> Callable:
+            def step_batch(p, z, zdot, u, c, dt, substeps, is_karnopp):
+                """Step N plants in place, the substep loop outside the loop over plants: that inner
+                loop has no branch LLVM cannot turn into selects, so it runs as SIMD code over plants
+                (``loop`` is numba's ``prange`` in the threaded variant)."""
+                h = dt / substeps
+                for _ in range(substeps):
+                    for i in loop(p.shape[0]):
+                        p[i], z[i], zdot[i] = substep(p[i], z[i], zdot[i], u[i], _par(c, i), h, is_karnopp[i])
+            return step_batch
+
+        return types.SimpleNamespace(
+            derivative=derivative, substep=substep, step=step, step_batch=jit_closure(tag)(batch(range)),
+            step_batch_parallel=jit_closure(tag, parallel=True)(batch(numba.prange)))
+
+    def kernels(load: str, valve: str, integrator: str, force_law: str = "thesis") -> types.SimpleNamespace:
+        """``make_kernels`` of the parts named in the registries (``Plant``'s names)."""
+        if integrator not in _integrators.INTEGRATORS:
             raise ValueError(f"unknown integrator {integrator!r}; valid names are ['euler', 'rk4']")
-        glb = dict(globals())
-        glb.update(
-            load_force=jit_model(_load.LOADS[load]),
-            mass_flow=jit_model(_valve.VALVES[valve]),
-            muscle_force=jit_model(_muscle.FORCE_LAWS[force_law].force),
-            karnopp=jit_model(_friction.karnopp_stuck),
-            net_force=jit_model(_plant.net_force),
-            state_derivative=jit_model(_plant.state_derivative),
-            RK4=integrator == "rk4",
-        )
-        tag = f"{load}_{valve}_{integrator}_{force_law}_"
-        for name, template in _TEMPLATES.items():
-            glb[name] = _clone(template, glb, tag, inline=name in _INLINED)
-        out = types.SimpleNamespace(**{name: glb[name] for name in _TEMPLATES})
-        par_glb = dict(glb, prange=numba.prange)  # the batch loops over threads
-        out.step_batch_parallel = _clone(_t_step_batch, par_glb, "par_" + tag, parallel=True)
-        _warm_up(out)
-        _KERNELS[key] = out
-        return out
+        return make_kernels(_load.LOADS[load], _valve.VALVES[valve], _muscle.FORCE_LAWS[force_law].force,
+                            _integrators.INTEGRATORS[integrator])
 
     def _warm_up(k: types.SimpleNamespace) -> None:
         """Compile (or load from the cache) the signatures the envs use, before the first step."""

@@ -10,7 +10,7 @@ fdlibm's ``__ieee754_log`` and ``__ieee754_exp`` (the same coefficients, within 
 from the C library's by rounding. Special inputs take the IEEE answers of ``pow`` through
 selects, not branches.
 
-``fast._np_scalar`` puts ``power``, ``sqrt`` and ``arccos`` in the place of numpy's.
+``fast.scalar_np`` puts ``power``, ``sqrt`` and ``arccos`` in the place of numpy's.
 """
 
 from __future__ import annotations
