@@ -10,6 +10,7 @@ from pma_gym.envs import rules
 from pma_gym.envs.backend import stepper
 from pma_gym.model import fast
 from pma_gym.model.load import joint_angle, joint_angle_rate
+from pma_gym.model.muscle import THESIS_LAW
 from pma_gym.model.plant import Plant
 from pma_gym.params import PMAParams
 from pma_gym.plants import PLANTS
@@ -210,3 +211,19 @@ def _termination_codes(outcome, compiled: bool) -> None:
     assert rules.REASONS[run(np.nan, z0 + 0.001)[0]] == "joint_straight"  # a finite length names it
     out = run(np.nan, 0.06, np.inf, (2e5, 0.061, 0.01))
     assert out[2:5] == (2e5, 0.06, 0.01) and all(np.isfinite(out[5:]))
+
+
+def test_rules_run_as_written_on_numpy() -> None:
+    """A reader calls the rules directly: this module's ``reward`` and ``make_rules`` of a plant
+    kind's own functions, here the hanging mass at rest at its equilibrium (stuck, zero output
+    rate, y = z)."""
+    # e = one error scale, U = u_max, U_prev = 0: -(1 + 1e-3 + 1e-2), as in test_reward_by_hand
+    assert float(rules.reward(0.005, 5.0, 0.0, False, 10, LENGTH_SCALE, 5.0, WEIGHTS, 1.0)) == \
+        pytest.approx(-1.011)
+    kind, law = PLANTS["length"], THESIS_LAW
+    step = rules.make_rules(np, load_force=kind.load_force, muscle_force=law.force, lengths=law.lengths,
+                            output=kind.output, output_rate=kind.output_rate, straightens=kind.straightens)
+    par, z = PMAParams(), 0.065
+    p = float(Plant(load="vertical").equilibrium_pressure(z, par))
+    code, stuck, _, _, zdot, zddot, y, ydot = step.outcome(p, z, 1e-6, p, z, 0.0, par, True, False)
+    assert (code, bool(stuck), zdot, zddot, y, ydot) == (rules.RUNNING, True, 0.0, 0.0, z, 0.0)
