@@ -313,20 +313,18 @@ if HAVE_NUMBA:
                 p, z, zdot = substep(p, z, zdot, u, par, h, is_karnopp)
             return p, z, zdot
 
-        def batch(loop: Callable) -> Callable:
-            def step_batch(p, z, zdot, u, c, dt, substeps, is_karnopp):
-                """Step N plants in place, the substep loop outside the loop over plants: that inner
-                loop has no branch LLVM cannot turn into selects, so it runs as SIMD code over plants
-                (``loop`` is numba's ``prange`` in the threaded variant)."""
-                h = dt / substeps
-                for _ in range(substeps):
-                    for i in loop(p.shape[0]):
-                        p[i], z[i], zdot[i] = substep(p[i], z[i], zdot[i], u[i], _par(c, i), h, is_karnopp[i])
-            return step_batch
+        def step_batch(p, z, zdot, u, c, dt, substeps, is_karnopp):
+            """Step N plants in place, the substep loop outside the loop over plants: that inner
+            loop has no branch LLVM cannot turn into selects, so it runs as SIMD code over plants
+            (``prange`` is ``range`` but in the threaded variant, compiled with ``parallel``)."""
+            h = dt / substeps
+            for _ in range(substeps):
+                for i in numba.prange(p.shape[0]):
+                    p[i], z[i], zdot[i] = substep(p[i], z[i], zdot[i], u[i], _par(c, i), h, is_karnopp[i])
 
         return types.SimpleNamespace(
-            derivative=derivative, substep=substep, step=step, step_batch=jit_closure(tag)(batch(range)),
-            step_batch_parallel=jit_closure(tag, parallel=True)(batch(numba.prange)))
+            derivative=derivative, substep=substep, step=step, step_batch=jit_closure(tag)(step_batch),
+            step_batch_parallel=jit_closure(tag + "parallel", parallel=True)(step_batch))
 
     def kernels(load: str, valve: str, integrator: str, force_law: str = "thesis") -> types.SimpleNamespace:
         """``make_kernels`` of the parts named in the registries (``Plant``'s names)."""
