@@ -241,9 +241,10 @@ _STEPPERS: dict[tuple, Any] = {}
 
 def stepper(kind: PlantKind | str, valve: Any, integrator: Any, backend: str, force_law: Any = "thesis"
             ) -> NumpyStepper | NumbaStepper:
-    """The step for a plant kind (``pma_gym.plants``), valve, integrator and force law on
-    ``backend`` (``select_backend``'s answer); compiled kernels are shared. A load model's name
-    (``"vertical"``, ``"joint"``) stands for the kind with that load."""
+    """The step for a plant kind, valve, integrator and force law on ``backend``
+    (``select_backend``'s answer). The kind is a ``PlantKind`` of ``pma_gym.plants`` or one made
+    elsewhere: its own functions are what runs and is compiled (once per kind and parts, shared).
+    A load model's name (``"vertical"``, ``"joint"``) stands for the kind with that load."""
     kind = plant_of_load(kind) if isinstance(kind, str) else kind
     if backend == "numpy":
         return NumpyStepper(kind, valve, integrator, force_law)
