@@ -1,5 +1,6 @@
 """The Gymnasium envs: checker, seeding, spaces, info, termination, truncation, rendering."""
 
+import dataclasses
 from contextlib import nullcontext
 
 import gymnasium as gym
@@ -8,6 +9,8 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 import pma_gym  # noqa: F401  (registers the ids)
+from pma_gym.envs import PMAEnv
+from pma_gym.plants import PLANTS
 from pma_gym.scenarios import Constant, Scenario
 
 IDS = ["pma_gym/PMALength-v0", "pma_gym/PMAJoint-v0"]
@@ -175,3 +178,37 @@ def test_reference_cache_stays_bounded_over_a_long_episode():
         env.step(np.zeros(1, dtype=np.float32))
     chunk, rows = env._ref_chunk
     assert chunk == 3 and len(rows) == env._REF_CHUNK
+
+
+# a plant kind made here, not in pma_gym.plants.PLANTS: the length plant with its output centred at
+# 0.07 m over 0.01 m and reported as "y_toy" (it keeps the name "length": scenarios name their kind)
+TOY = dataclasses.replace(PLANTS["length"], env_id="test/Toy-v0", output_key="y_toy",
+                          output_scale=(0.07, 0.01, 0.02, 0.1, 1.0, 0.005))
+
+
+class ToyEnv(PMAEnv):
+    kind = TOY
+
+
+@pytest.mark.filterwarnings("ignore:.*we recommend using a symmetric and normalized space:UserWarning")
+@pytest.mark.filterwarnings("ignore:.*not having a spec:UserWarning")  # it is not registered
+def test_an_env_of_a_plant_kind_defined_in_a_test():
+    env = ToyEnv(backend="numpy")
+    check_env(env)
+    assert env.kind is TOY and ToyEnv.plant_kind == "length"
+    obs, info = env.reset(seed=0)
+    z = info["z"]
+    assert info["y_toy"] == z and obs[1] == np.float32((z - 0.07) / 0.01)  # the kind's own scale
+    other = PMAEnv(plant=TOY, backend="numpy")
+    assert other.kind is TOY and np.array_equal(other.reset(seed=0)[0], obs)
+
+
+def test_plant_params_is_the_params_object_acting_now():
+    env = gym.make("pma_gym/PMALength-v0", scenario="thesis-2", dt=0.01, substeps=10)
+    _, info = env.reset(seed=0)
+    assert info["plant_params"] is env.unwrapped.params and info["plant_params"].ms == 1.5
+    for _ in range(300):  # thesis-2 sets ms = 1.0 at 3 s
+        *_, info = env.step(np.zeros(1))
+    assert info["t"] == pytest.approx(3.0) and info["plant_params"].ms == 1.0 == info["params"]["ms"]
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        info["plant_params"].ms = 2.0

@@ -394,3 +394,24 @@ def test_make_vec_refuses_a_time_limit_it_would_ignore() -> None:
     with pytest.raises(ValueError, match="max_episode_steps = 5"):
         gym.make_vec("pma_gym/PMALength-v0", num_envs=2, vectorization_mode="vector_entry_point",
                      max_episode_steps=5)
+
+
+def test_plant_params_are_the_parameter_arrays_acting_now() -> None:
+    env = PMAVectorEnv(2, plant="length", scenario=["thesis-1-0.5kg", "thesis-2"], backend="numpy",
+                       autoreset_mode="same_step", dt=0.01, substeps=10)
+    _, info = env.reset(seed=0)
+    assert info["plant_params"].ms.tolist() == [0.5, 1.5] and info["_plant_params"].all()
+    with pytest.raises(ValueError):  # shared between steps, so read-only
+        info["plant_params"].ms[0] = 2.0
+    for _ in range(300):  # thesis-2 sets ms = 1.0 at 3 s
+        *_, info = env.step(np.zeros((2, 1)))
+    assert info["t"][1] == pytest.approx(3.0) and info["plant_params"].ms.tolist() == [0.5, 1.0]
+    for _ in range(2000):  # 5 V pulls the muscles out of range: the ended rows' final info keeps theirs
+        *_, te, _, info = env.step(np.full((2, 1), 5.0))
+        if te.any():
+            break
+    assert te.any()
+    ended = [m for m, t in zip([0.5, 1.0], te, strict=True) if t]
+    assert info["final_info"]["plant_params"].ms[te].tolist() == ended
+    restarted = [m for m, t in zip([0.5, 1.5], te, strict=True) if t]  # the reset rows start at t = 0 again
+    assert info["plant_params"].ms[te].tolist() == restarted

@@ -1,13 +1,14 @@
-"""The shared single-plant Gymnasium env; ``length.py`` and ``joint.py`` fix the load.
+"""The shared single-plant Gymnasium env; ``length.py`` and ``joint.py`` fix the plant kind.
 
-The env is the one-plant case of the batched env's step: both call ``pma_gym.envs.backend``'s
-stepper (integrator, then the rules of ``pma_gym.envs.rules``); this class adds the Gymnasium
-interface, the reference on the time grid and the scalar ``info``.
+The env is the one-plant case of the batched env: both check options and actions, keep the
+parameters and their schedule and build ``info`` with ``pma_gym.envs.engine`` (here for row 0),
+and step with ``pma_gym.envs.backend``'s stepper (integrator, then the rules of
+``pma_gym.envs.rules``; its compiled one-plant call). This class adds the Gymnasium interface,
+the reference on the time grid and the scalar ``info``.
 """
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
 import gymnasium as gym
@@ -16,8 +17,10 @@ from gymnasium import spaces
 
 from pma_gym.envs import rules
 from pma_gym.envs.backend import select_backend, stepper
+from pma_gym.envs.engine import ParamTable, check_options, one_action, step_info
 from pma_gym.envs.episode import EnvSettings, pick_scenario, start_episode
-from pma_gym.model import fast
+from pma_gym.params import PMAParams
+from pma_gym.plants import PLANTS, PlantKind
 from pma_gym.scenarios import Scenario, get_scenario
 
 OBS_NAMES = rules.OBS_NAMES
@@ -32,12 +35,22 @@ def check_seed(seed: Any) -> int | None:
     return int(seed)
 
 
+class KindName:
+    """``plant_kind``: the name of the env's plant kind, on the class and on an env."""
+
+    def __get__(self, env: Any, owner: type) -> str:
+        return (owner if env is None else env).kind.name
+
+
 class PMAEnv(gym.Env):
     """Scenario, reference and info around the shared step; see ``PMALengthEnv`` and
-    ``PMAJointEnv`` for the documented interface."""
+    ``PMAJointEnv`` for the documented interface. The plant kind is the class attribute
+    ``kind`` (a ``PlantKind``), or the argument ``plant`` (a ``PlantKind`` or a name of
+    ``pma_gym.plants.PLANTS``)."""
 
     metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 30}
-    plant_kind: str = "length"
+    kind: PlantKind = PLANTS["length"]
+    plant_kind = KindName()
 
     def __init__(
         self,
@@ -59,16 +72,17 @@ class PMAEnv(gym.Env):
         force_law: Any = "thesis",
         sensors: Any = None,
         valve_dynamics: Any = None,
+        plant: PlantKind | str | None = None,
     ) -> None:
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(
                 f"render_mode = {render_mode!r}; valid are {self.metadata['render_modes']} or None"
             )
         self.settings = cfg = EnvSettings(
-            plant=self.plant_kind, friction=friction, valve=valve, dt=dt, substeps=substeps, u_max=u_max,
-            params=params, error_weight=error_weight, effort_weight=effort_weight, rate_weight=rate_weight,
-            abs_error_weight=abs_error_weight, termination_penalty=termination_penalty, integrator=integrator,
-            force_law=force_law,
+            plant=self.kind if plant is None else plant, friction=friction, valve=valve, dt=dt,
+            substeps=substeps, u_max=u_max, params=params, error_weight=error_weight,
+            effort_weight=effort_weight, rate_weight=rate_weight, abs_error_weight=abs_error_weight,
+            termination_penalty=termination_penalty, integrator=integrator, force_law=force_law,
             sensors=sensors, valve_dynamics=valve_dynamics)
         self.base_params, self.friction_arg = cfg.base_params, friction
         self.valve, self.integrator = valve, integrator
@@ -83,8 +97,8 @@ class PMAEnv(gym.Env):
         self._scale = cfg.kind.output_scale
         self._consts = (self.dt, self.substeps, self._scale, self.u_max, self.weights,
                         self.termination_penalty)
-        self._table = np.zeros((fast.N_PAR, 1))  # the parameters acting now, packed for the step
-        self._table_before = np.zeros((fast.N_PAR, 1))  # those of the step that just ended
+        self._par = ParamTable(1)  # the parameters acting now, packed for the step, and their steps
+        self._params_info: tuple[int, dict] = (-1, {})
         self._ref_chunk: tuple[int, list] = (-1, [])
         self._rig = cfg.rig()
         self.sensors, self.valve_dynamics = self._rig.sensors, self._rig.valve
@@ -96,6 +110,11 @@ class PMAEnv(gym.Env):
         self.scenario: Scenario | None = None
 
     @property
+    def params(self) -> PMAParams:
+        """The parameters acting now."""
+        return self._par.params[0]
+
+    @property
     def t(self) -> float:
         """Time since the start of the episode, s."""
         return self._k * self.dt
@@ -103,20 +122,15 @@ class PMAEnv(gym.Env):
     # ------------------------------------------------------------------ gym API
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=check_seed(seed))
-        if options is not None and not isinstance(options, dict):
-            raise ValueError(f"reset options = {options!r} must be a dict or None")
-        options = dict(options or {})
-        unknown = sorted(set(options) - {"scenario", "state"})
-        if unknown:
-            raise ValueError(f"unknown reset option(s) {unknown}; valid are ['scenario', 'state']")
-        source = get_scenario(options["scenario"], self.plant_kind) if "scenario" in options else self._source
+        _, options = check_options(options, 1, batched=False)
+        source = self._source
+        if "scenario" in options:
+            source = get_scenario(options["scenario"][0], self.plant_kind)
         self.scenario = None  # a failed reset leaves no episode to step
-        ep = start_episode(self.settings, pick_scenario(source, self.np_random), options.get("state"))
-        self.scenario, self.params, self.friction = ep.scenario, ep.params, ep.friction
-        self._schedule, self._n_steps = ep.schedule, ep.n_steps
-        self._next_change_t = ep.schedule.next_time
-        self._params_info = self.params.as_dict()
-        fast.pack_params(self.params, self._table[:, 0])
+        state = options["state"][0] if "state" in options else None
+        ep = start_episode(self.settings, pick_scenario(source, self.np_random), state)
+        self.scenario, self.friction, self._n_steps = ep.scenario, ep.friction, ep.n_steps
+        self._par.start(0, ep.params, ep.schedule)
         self._karnopp = self.friction == "karnopp"
         self._ref_chunk = (-1, [])
         self._k, self._u, self._reason = 0, 0.0, None
@@ -128,24 +142,12 @@ class PMAEnv(gym.Env):
         return obs, info
 
     def step(self, action: Any):
-        if type(action) is np.ndarray and action.shape == (1,):  # the common case, without a copy
-            u = float(action[0])
-        else:
-            try:
-                a = np.asarray(action, dtype=float).reshape(-1)
-                u = float(a[0]) if a.size == 1 else math.nan
-            except (TypeError, ValueError):
-                u = math.nan  # reported below
-        if not math.isfinite(u):
-            raise ValueError(
-                f"action {action!r} is not allowed; it must be one finite voltage in "
-                f"[-{self.u_max:g}, {self.u_max:g}] V (out-of-range values are clipped)"
-            )
+        u = one_action(action, self.u_max)
         if self.scenario is None:
             raise RuntimeError("call reset() before step()")
         if self._reason is not None:  # never continue silently from a state outside the model's validity
             raise RuntimeError(f"the episode terminated ({self._reason}); call reset() before step()")
-        obs, info = self._advance(min(max(u, -self.u_max), self.u_max), at_reset=False)
+        obs, info = self._advance(u, at_reset=False)
         if self.render_mode == "human":
             self.render()
         return obs, self._reward, self._reason is not None, self._truncated, info
@@ -155,29 +157,22 @@ class PMAEnv(gym.Env):
         """The shared step from the current state (``at_reset``: report the state as it is)."""
         u_prev, self._u = self._u, u
         k = self._k if at_reset else self._k + 1
-        c_step = self._table
-        if not at_reset and self._next_change_t <= k * self.dt + 1e-9:  # ParamSchedule.due, inlined
-            self._table_before[:] = self._table  # the new values act from the step's end on
-            c_step = self._table_before
-            self.params = self._schedule.apply(self.params, k * self.dt)
-            self._next_change_t = self._schedule.next_time
-            self._params_info = self.params.as_dict()
-            fast.pack_params(self.params, self._table[:, 0])
+        table = self._par.table
+        c_step = table if at_reset else self._par.advance(k * self.dt)  # new values act from its end on
+        if self._params_info[0] != self._par.version:
+            self._params_info = (self._par.version, self.params.as_dict())
         ref = self._reference_at(k)
         rig = self._rig
         u_plant = u if rig.ideal_valve or at_reset else float(rig.valve_voltage(np.array([u]))[0])
-        out = self._step_fn.single(*self.state, u, u_prev, u_plant, c_step, self._table, *self._consts[:2],
+        out = self._step_fn.single(*self.state, u, u_prev, u_plant, c_step, table, *self._consts[:2],
                                    self._karnopp, at_reset, k, self._n_steps, *ref[0], *self._consts[2:])
         code, stuck, p, z, zdot, zddot, y, error, reward, _, truncated, obs = out
         self._k, self.state = k, (p, z, zdot)
         self._reason = rules.REASONS[code]
         self._reward, self._truncated = float(reward), bool(truncated)
-        info = {
-            "t": k * self.dt, "p": p, "z": z, "zdot": zdot, "zddot": zddot, "y": y, "error": error,
-            "ref": ref[1], "ref_output": ref[0], "params": dict(self._params_info), "stick": bool(stuck),
-            "u": u, "friction": self.friction, "scenario": self.scenario.name,
-        }
-        info.setdefault(self.kind.output_key, y)  # "alpha" for the joint; the length plant has "z"
+        info = step_info(self.kind, k * self.dt, p, z, zdot, zddot, y, error, ref[1], ref[0],
+                         dict(self._params_info[1]), self.params, bool(stuck), u, self.friction,
+                         self.scenario.name)
         if not rig.ideal_valve:
             info["u_valve"] = u_plant
         if rig.measured:  # the policy sees the readings; info keeps the true state

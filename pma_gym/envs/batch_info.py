@@ -1,7 +1,8 @@
 """Batched ``info`` dicts in gymnasium's vector form: one array per key and a ``_key`` mask.
 
-Pure functions over such dicts (nested dicts, as ``info["params"]``, recurse), used by the vector
-env for partial resets and same-step autoreset.
+Pure functions over such dicts (nested dicts, as ``info["params"]``, recurse; a namedtuple of
+arrays, as ``info["plant_params"]``, is taken field by field), used by the vector env for partial
+resets and same-step autoreset.
 """
 
 from __future__ import annotations
@@ -18,10 +19,37 @@ def _empty(n: int, like: np.ndarray) -> np.ndarray:
     return np.zeros((n, *like.shape[1:]), dtype=like.dtype)
 
 
+def _is_fields(val: Any) -> bool:
+    """Whether ``val`` is a namedtuple of per-row arrays (``info["plant_params"]``)."""
+    return isinstance(val, tuple) and hasattr(val, "_fields")
+
+
+def _rows(val: Any, ix: np.ndarray) -> Any:
+    if isinstance(val, dict):
+        return take_info(val, ix)
+    if _is_fields(val):
+        return type(val)(*(np.asarray(f)[ix] for f in val))
+    return np.asarray(val)[ix]
+
+
+def _spread(val: np.ndarray, ix: np.ndarray, n: int, base: np.ndarray | None = None) -> np.ndarray:
+    """``val`` in the rows ``ix`` of n rows (a copy of ``base``, or empty rows)."""
+    full = _empty(n, val) if base is None else base.copy()
+    full[ix] = val
+    return full
+
+
+def _spread_fields(val: Any, ix: np.ndarray, n: int, base: Any = None) -> Any:
+    """A namedtuple of arrays spread as ``_spread``, field by field."""
+    parts = (np.asarray(f) for f in val)
+    if base is None:
+        return type(val)(*(_spread(f, ix, n) for f in parts))
+    return type(val)(*(_spread(f, ix, n, np.asarray(b)) for f, b in zip(parts, base, strict=True)))
+
+
 def take_info(info: dict, ix: np.ndarray) -> dict:
     """Rows ``ix`` of every array of a batched info (masks included)."""
-    return {key: take_info(val, ix) if isinstance(val, dict) else np.asarray(val)[ix]
-            for key, val in info.items()}
+    return {key: _rows(val, ix) for key, val in info.items()}
 
 
 def scatter_info(info: dict, ix: np.ndarray, n: int) -> dict:
@@ -32,11 +60,10 @@ def scatter_info(info: dict, ix: np.ndarray, n: int) -> dict:
             continue
         if isinstance(val, dict):
             out[key] = scatter_info(val, ix, n)
+        elif _is_fields(val):
+            out[key] = _spread_fields(val, ix, n)
         else:
-            val = np.asarray(val)
-            full = _empty(n, val)
-            full[ix] = val
-            out[key] = full
+            out[key] = _spread(np.asarray(val), ix, n)
         mask = np.zeros(n, dtype=bool)
         mask[ix] = np.asarray(info.get("_" + key, True), dtype=bool)
         out["_" + key] = mask
@@ -55,14 +82,11 @@ def merge_info(info: dict, sub: dict, ix: np.ndarray, n: int) -> dict:
                 merged[k][ix] = v
             out[key] = merged
             continue
-        if key in info:
-            full = info[key].copy()
-            mask = np.array(info["_" + key], dtype=bool)
-        else:
-            full, mask = _empty(n, val), np.zeros(n, dtype=bool)
-        full[ix] = val
+        spread = _spread_fields if _is_fields(val) else _spread
+        out[key] = spread(val, ix, n, info.get(key))
+        mask = np.array(info["_" + key], dtype=bool) if key in info else np.zeros(n, dtype=bool)
         mask[ix] = np.asarray(sub["_" + key], dtype=bool)
-        out[key], out["_" + key] = full, mask
+        out["_" + key] = mask
     if "termination_reason" in info and "termination_reason" not in sub:  # the reset envs run again
         tr = info["termination_reason"].copy()
         m = np.array(info["_termination_reason"], dtype=bool)

@@ -25,7 +25,7 @@ FRICTIONS = tuple(sorted(FRICTION_LAWS))  # the friction registry's names: karno
 class EnvSettings:
     """The env's arguments, checked once; the single and the batched env take the same ones."""
 
-    plant: str = "length"
+    plant: str | PlantKind = "length"  # a name of ``pma_gym.plants.PLANTS`` or the kind; kept as its name
     friction: str | None = None
     valve: Any = "thesis"
     dt: float = 1e-3
@@ -50,7 +50,8 @@ class EnvSettings:
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
-        set_(self, "kind", plant_kind(self.plant))
+        set_(self, "kind", self.plant if isinstance(self.plant, PlantKind) else plant_kind(self.plant))
+        set_(self, "plant", self.kind.name)
         set_(self, "law", resolve_force_law(self.force_law))
         set_(self, "dt", check_positive("dt", self.dt))
         set_(self, "substeps", check_positive("substeps", self.substeps, integer=True))

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from pma_gym.envs.base import PMAEnv
+from pma_gym.plants import PLANTS
 
 
 class PMAJointEnv(PMAEnv):
@@ -77,4 +78,4 @@ class PMAJointEnv(PMAEnv):
     * v0: initial version.
     """
 
-    plant_kind = "joint"
+    kind = PLANTS["joint"]

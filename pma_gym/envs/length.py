@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from pma_gym.envs.base import PMAEnv
+from pma_gym.plants import PLANTS
 
 
 class PMALengthEnv(PMAEnv):
@@ -86,4 +87,4 @@ class PMALengthEnv(PMAEnv):
     * v0: initial version.
     """
 
-    plant_kind = "length"
+    kind = PLANTS["length"]

@@ -29,7 +29,6 @@ single env reset with seed ``s + i``. ``options`` as the single env's, where ``s
 
 from __future__ import annotations
 
-import copy
 from collections.abc import Sequence
 from typing import Any
 
@@ -39,33 +38,26 @@ from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from pma_gym.envs import rules
+from pma_gym.envs import engine, rules
 from pma_gym.envs.backend import select_backend, stepper
 from pma_gym.envs.base import check_seed
 from pma_gym.envs.batch_info import merge_info, scatter_info, take_info
-from pma_gym.envs.drawn import StepArrays, start_state
-from pma_gym.envs.episode import EnvSettings, ParamSchedule, pick_scenario, start_episode
+from pma_gym.envs.drawn import start_state
+from pma_gym.envs.engine import ParamTable, check_actions, check_options, per_env, readonly, step_info
+from pma_gym.envs.episode import EnvSettings, pick_scenario, start_episode
 from pma_gym.envs.vector_reference import BatchedReference
 from pma_gym.model import fast
-from pma_gym.params import PARAM_NAMES, PMAParams
+from pma_gym.plants import PlantKind
 from pma_gym.scenarios import FixedScenarioSet, Scenario, get_scenario
 from pma_gym.validation import check_positive
 
 
-def _readonly(a: np.ndarray) -> np.ndarray:
-    a.flags.writeable = False
-    return a
-
-
-ALL = slice(None)  # every env: the index of the batched calls
-
-
 class PMAVectorEnv(VectorEnv):
-    """N PMA plants of one kind (``plant="length"`` or ``"joint"``) as one vector env.
+    """N PMA plants of one kind (``plant="length"`` or ``"joint"``, or a ``PlantKind``) as one vector env.
 
     Args:
         num_envs: number of plants N.
-        plant: ``"length"`` (as ``PMALengthEnv``) or ``"joint"`` (as ``PMAJointEnv``).
+        plant: ``"length"`` (as ``PMALengthEnv``), ``"joint"`` (as ``PMAJointEnv``) or a ``PlantKind``.
         scenario: one scenario (name, ``Scenario`` or ``ScenarioSampler``) for all envs, or a
             sequence of N of them.
         autoreset_mode: ``"next_step"`` (default), ``"same_step"`` or ``"disabled"``
@@ -82,7 +74,7 @@ class PMAVectorEnv(VectorEnv):
     def __init__(
         self,
         num_envs: int = 1,
-        plant: str = "length",
+        plant: str | PlantKind = "length",
         scenario: Any = None,
         autoreset_mode: str | AutoresetMode = AutoresetMode.NEXT_STEP,
         backend: str = "auto",
@@ -111,7 +103,7 @@ class PMAVectorEnv(VectorEnv):
         n = int(num_envs)
         resolved: dict[int, Any] = {}  # one source per given object: envs of one sampler reset together
         self._sources = [resolved.setdefault(id(s), cfg.scenario_source(s)) if id(s) not in resolved
-                         else resolved[id(s)] for s in self._scenario_list(scenario, n, "scenario")]
+                         else resolved[id(s)] for s in per_env(scenario, n, "scenario")]
         self.backend = select_backend(backend, cfg.valve, cfg.integrator, cfg.law)
         if threads > 1 and self.backend != "numba":
             raise ValueError(f"threads = {threads!r} needs the numba backend (numba installed, backend "
@@ -125,7 +117,7 @@ class PMAVectorEnv(VectorEnv):
             numba.set_num_threads(min(self.threads, numba.config.NUMBA_NUM_THREADS))
 
         self.num_envs = n
-        self.plant_kind = plant
+        self.plant_kind = cfg.plant  # the kind's name
         self.render_mode = None
         self.metadata = {"autoreset_mode": mode, "render_modes": []}
         self.autoreset_mode = mode
@@ -146,19 +138,14 @@ class PMAVectorEnv(VectorEnv):
         self._rngs: list[np.random.Generator | None] = [None] * n
         self.np_random_seeds: list[int | None] = [None] * n
         self._scenarios: list[Any] = [None] * n
-        self._params: list[Any] = [None] * n
-        self._schedules: list[ParamSchedule | None] = [None] * n
-        self._next_t = np.full(n, np.inf)  # each env's next parameter step time
         #: the start (``Episode``) of each fixed scenario given at construction, made at its first reset
         fixed = [s for src in self._sources
                  for s in (src.scenarios if isinstance(src, FixedScenarioSet) else [src])]
         self._starts: dict[int, Any] = {id(s): None for s in fixed if isinstance(s, Scenario)}
         self._plant_model, self._base_column = cfg.plant_model, fast.pack_params(cfg.base_params)
-        self._steps = StepArrays(n)  # the parameter steps of drawn episodes (ParamSchedule None)
-        self._table = np.zeros((fast.N_PAR, n))
-        self._table_before = np.zeros((fast.N_PAR, n))  # the parameters of a step at whose end some change
+        self._par = ParamTable(n)  # the parameters acting now and their steps
+        self._table = self._par.table  # the same array, never replaced
         self._cols = fast.par_columns(self._table)
-        self._params_info: dict[str, np.ndarray] | None = None
         self._is_karnopp = np.ones(n, dtype=bool)
         self._friction_names = np.full(n, None, dtype=object)
         self._scenario_names = np.full(n, None, dtype=object)
@@ -166,33 +153,15 @@ class PMAVectorEnv(VectorEnv):
         self._ref = BatchedReference(n)
         self._ref_len = np.zeros((4, n))
         self._ref_len_version: tuple = (-1, -1)
-        self._table_version = 0
-        self._geometry = [fast.PAR_FIELDS.index("L"), fast.PAR_FIELDS.index("z0")]
         self._p, self._z, self._zdot = np.zeros(n), np.full(n, 0.065), np.zeros(n)
         self._u = np.zeros(n)
         self._k = np.zeros(n, dtype=np.int64)
         self._n_steps = np.ones(n, dtype=np.int64)
         self._autoreset = np.zeros(n, dtype=bool)
         self._started = False
-        self._true = _readonly(np.ones(n, dtype=bool))
+        self._true = readonly(np.ones(n, dtype=bool))
 
     # ------------------------------------------------------------------ helpers
-    @staticmethod
-    def _scenario_list(scenario: Any, n: int, name: str) -> list[Any]:
-        if isinstance(scenario, (list, tuple)):
-            if len(scenario) != n:
-                raise ValueError(f"{name} has {len(scenario)} entries; it must have num_envs = {n}")
-            return list(scenario)
-        return [scenario] * n
-
-    def _set_params(self, i: int, params: Any) -> None:
-        self._params[i] = params
-        old = self._table[self._geometry, i].copy()
-        fast.pack_params(params, self._table[:, i])
-        self._params_info = None
-        if not np.array_equal(old, self._table[self._geometry, i]):
-            self._table_version += 1  # the joint geometry (L, z0) that maps references changed
-
     def _reset_rows(self, ix: np.ndarray, seeds: Sequence[int | None] | None, options: dict) -> None:
         """Start new episodes in envs ``ix``: the envs of a sampler that draws arrays (``draw``)
         in one call per sampler, the others one by one as the single env's reset does."""
@@ -225,11 +194,8 @@ class PMAVectorEnv(VectorEnv):
             ep = start_episode(self.settings, scenario, state)
             if state is None and id(scenario) in self._starts:
                 self._starts[id(scenario)] = ep
-        schedule = copy.copy(ep.schedule)  # its position in the steps is per episode
-        self._scenarios[i], self._schedules[i] = ep.scenario, schedule
-        self._steps.clear(i)
-        self._set_params(i, ep.params)
-        self._next_t[i] = schedule.next_time
+        self._scenarios[i] = ep.scenario
+        self._par.start(i, ep.params, ep.schedule)
         self._is_karnopp[i] = ep.friction == "karnopp"
         self._friction_names[i] = ep.friction
         self._scenario_names[i] = ep.scenario.name
@@ -242,16 +208,12 @@ class PMAVectorEnv(VectorEnv):
 
     def _start_draws(self, ix: np.ndarray, d: Any) -> None:
         """Start the episodes a sampler drew as arrays (``d``, one row per env of ``ix``)."""
-        old_geometry = self._table[self._geometry][:, ix]
+        old_geometry = self._table[engine.GEOMETRY][:, ix]
         n_steps, p = start_state(self.settings, self._plant_model, self._base_column, self._table, ix, d)
-        self._params_info = None
-        if not np.array_equal(old_geometry, self._table[self._geometry][:, ix]):
-            self._table_version += 1
-        self._steps.set(ix, d)
-        self._next_t[ix] = self._steps.next_time(ix)
+        self._par.start_drawn(ix, d, not np.array_equal(old_geometry, self._table[engine.GEOMETRY][:, ix]))
         friction = self.settings.friction or "karnopp"
         for k, i in enumerate(ix):
-            self._scenarios[i], self._schedules[i], self._params[i] = (d, k), None, None
+            self._scenarios[i] = (d, k)
         self._is_karnopp[ix] = friction == "karnopp"
         self._friction_names[ix] = friction
         self._scenario_names[ix] = d.name
@@ -262,47 +224,14 @@ class PMAVectorEnv(VectorEnv):
         self._k[ix] = 0
         self._n_steps[ix] = n_steps
 
-    def _apply_schedules(self, t: np.ndarray) -> np.ndarray:
-        """Apply the parameter steps due by t; returns the table that acted during the step."""
-        due = np.flatnonzero(self._next_t <= t + 1e-9)
-        if due.size == 0:
-            return self._table
-        self._table_before[:] = self._table
-        drawn = np.array([self._schedules[i] is None for i in due], dtype=bool)
-        for i in due[~drawn]:
-            schedule = self._schedules[i]
-            self._set_params(int(i), schedule.apply(self._params[i], t[i]))
-            self._next_t[i] = schedule.next_time
-        if drawn.any():
-            rows = due[drawn]
-            self._steps.apply(self._table, rows, t[rows])
-            self._next_t[rows] = self._steps.next_time(rows)
-            self._params_info = None
-            self._table_version += 1  # a drawn step may change any parameter
-        return self._table_before
-
-    def _params_dict(self, ix: Any = ALL) -> dict[str, np.ndarray]:
-        """``info["params"]``: one array per parameter, with gymnasium's ``_name`` masks."""
-        if not isinstance(ix, slice):
-            true = np.ones(len(ix), dtype=bool)
-            out = {name: self._table[j, ix] for j, name in enumerate(PARAM_NAMES)}
-            out.update({"_" + name: true for name in PARAM_NAMES})
-            return out
-        if self._params_info is None:
-            self._params_info = {
-                name: _readonly(self._table[j].copy()) for j, name in enumerate(PARAM_NAMES)
-            }
-            self._params_info.update({"_" + name: self._true for name in PARAM_NAMES})
-        return dict(self._params_info)
-
     def _references(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Reference of every env at its time, in output and in length units, each (4, N)."""
         ref_out = self._ref(t)
         if self.kind.output_is_length:
             return ref_out, ref_out
-        if self._ref_len_version != (self._ref.version, self._table_version):
+        if self._ref_len_version != (self._ref.version, self._par.geometry_version):
             self._ref_len = np.stack(self.kind.reference_to_length(*ref_out, self._cols))  # static rows
-            self._ref_len_version = (self._ref.version, self._table_version)
+            self._ref_len_version = (self._ref.version, self._par.geometry_version)
             return ref_out, self._ref_len.copy()
         ref_len = self._ref_len.copy()
         dyn = self._ref.dynamic
@@ -339,28 +268,22 @@ class PMAVectorEnv(VectorEnv):
         true = np.ones(p_m.shape[0], dtype=bool)
         info.update(p_meas=p_m, y_meas=y_m, _p_meas=true, _y_meas=true)
 
-    def _names_dict(self, ix: Any) -> dict[str, np.ndarray]:
+    def _names_dict(self, ix: Any) -> tuple[np.ndarray, np.ndarray]:
         """``info["friction"]`` and ``info["scenario"]``: copies, read-only and kept until a reset
         changes them (copying object arrays costs more than the rest of ``info``)."""
         if not isinstance(ix, slice):
-            return {"friction": self._friction_names[ix], "scenario": self._scenario_names[ix]}
+            return self._friction_names[ix], self._scenario_names[ix]
         if self._names_info is None:
             names = (self._friction_names, self._scenario_names)
-            self._names_info = tuple(_readonly(a.copy()) for a in names)
-        return {"friction": self._names_info[0], "scenario": self._names_info[1]}
+            self._names_info = tuple(readonly(a.copy()) for a in names)
+        return self._names_info
 
     def _build_info(self, ix, t, ref_out, ref_len, stuck, zddot, y, error, code) -> dict[str, Any]:
         p, z, zdot, u = self._p[ix], self._z[ix], self._zdot[ix], self._u[ix]
         m = p.shape[0]
         true = self._true if m == self.num_envs else np.ones(m, dtype=bool)
-        info: dict[str, Any] = {
-            "t": t, "p": p.copy(), "z": z.copy(), "zdot": zdot.copy(),
-            "zddot": zddot, "y": y, "error": error,
-            "ref": ref_len, "ref_output": ref_out,
-            "params": self._params_dict(ix),
-            "stick": stuck, "u": u.copy(), **self._names_dict(ix),
-        }
-        info.setdefault(self.kind.output_key, y)  # "alpha" for the joint; the length plant has "z"
+        info = step_info(self.kind, t, p.copy(), z.copy(), zdot.copy(), zddot, y, error, ref_len, ref_out,
+                         *self._par.info(ix, true), stuck, u.copy(), *self._names_dict(ix))
         for key in list(info):
             info["_" + key] = true
         ended = code != 0
@@ -373,14 +296,8 @@ class PMAVectorEnv(VectorEnv):
 
     # ------------------------------------------------------------------ gym API
     def reset(self, *, seed: int | Sequence[int | None] | None = None, options: dict | None = None):
-        options = dict(options or {})
-        mask = options.pop("reset_mask", None)
-        unknown = sorted(set(options) - {"scenario", "state"})
-        if unknown:
-            raise ValueError(
-                f"unknown reset option(s) {unknown}; valid are ['reset_mask', 'scenario', 'state']"
-            )
         n = self.num_envs
+        mask, options = check_options(options, n, batched=True)
         if seed is None or isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
             first = check_seed(seed)
             seeds = [None if first is None else first + i for i in range(n)]
@@ -391,32 +308,10 @@ class PMAVectorEnv(VectorEnv):
         else:
             raise ValueError(f"seed = {seed!r} is not allowed; it must be None, an integer >= 0 or a "
                              f"sequence of {n} of them")
-        if "scenario" in options:
-            options["scenario"] = self._scenario_list(options["scenario"], n, "options['scenario']")
-        if "state" in options:
-            st = options["state"]
-            try:
-                arr = np.asarray(st, dtype=float)
-            except (TypeError, ValueError):
-                arr = np.empty(0)
-            if arr.shape == (3,):
-                options["state"] = [tuple(arr)] * n
-            elif arr.shape == (n, 3):
-                options["state"] = [tuple(row) for row in arr]
-            else:
-                raise ValueError(
-                    f"options['state'] = {st!r} must be (p, z, zdot) or one per env, shape ({n}, 3)"
-                )
         if mask is None:
             mask = np.ones(n, dtype=bool)
-        else:
-            mask = np.asarray(mask)
-            if mask.dtype != np.bool_ or mask.shape != (n,) or not mask.any():
-                raise ValueError(
-                    f"options['reset_mask'] = {mask!r} must be a bool array of shape ({n},) with a True"
-                )
-            if not self._started:
-                raise ValueError("options['reset_mask'] needs a full reset first")
+        elif not self._started:
+            raise ValueError("options['reset_mask'] needs a full reset first")
         ix = np.flatnonzero(mask)
         self._reset_rows(ix, seeds, options)
         self._rig.reset(n, None if len(ix) == n else mask)
@@ -435,19 +330,7 @@ class PMAVectorEnv(VectorEnv):
         if not self._started:
             raise RuntimeError("call reset() before step()")
         n = self.num_envs
-        try:
-            a = np.asarray(actions, dtype=float)
-        except (TypeError, ValueError):
-            a = np.empty(0)
-        allowed = f"{n} finite voltages in [-{self.u_max:g}, {self.u_max:g}] V, shape ({n}, 1) " \
-                  "(out-of-range values are clipped)"
-        if a.size != n:
-            raise ValueError(f"actions of shape {np.shape(actions)} are not allowed; they must be {allowed}")
-        if not np.all(np.isfinite(a)):
-            bad = np.flatnonzero(~np.isfinite(a.reshape(n)))
-            raise ValueError(f"actions of envs {bad.tolist()} are not finite ({a.reshape(n)[bad].tolist()}); "
-                             f"they must be {allowed}")
-        u = np.clip(a.reshape(n), -self.u_max, self.u_max)
+        u = check_actions(actions, n, self.u_max)
         if self.autoreset_mode == AutoresetMode.DISABLED and self._autoreset.any():
             raise RuntimeError(
                 f"envs {np.flatnonzero(self._autoreset).tolist()} have ended; with autoreset_mode "
@@ -463,7 +346,7 @@ class PMAVectorEnv(VectorEnv):
         u_prev = self._u
         self._u = u
         self._k += ~resetting
-        c_step = self._apply_schedules(self._k * self.dt)  # new values act from the step's end on
+        c_step = self._par.advance(self._k * self.dt)  # new values act from the step's end on
         t = self._k * self.dt
         ref_out, ref_len = self._references(t)
         code, stuck, self._p, self._z, self._zdot, zddot, y, error, reward, terminated, truncated, obs = \
@@ -503,12 +386,6 @@ class PMAVectorEnv(VectorEnv):
             self._scenarios[i] = draws.scenario(k)
         return self._scenarios[i]
 
-    def _param_set(self, i: int) -> PMAParams:
-        """Env i's parameters now; a drawn episode's from its column of the table (validated)."""
-        if self._params[i] is not None:
-            return self._params[i]
-        return PMAParams(**{name: float(self._table[j, i]) for j, name in enumerate(PARAM_NAMES)})
-
     @property
     def scenarios(self) -> list[Any]:
         """The scenario each env currently runs."""
@@ -520,7 +397,7 @@ class PMAVectorEnv(VectorEnv):
         if name == "scenario":
             return tuple(self.scenarios)
         if name == "params":
-            return tuple(self._param_set(i) for i in range(self.num_envs))
+            return tuple(self._par.param_set(i) for i in range(self.num_envs))
         if name in ("dt", "substeps", "u_max", "plant_kind", "backend"):
             value = getattr(self, name)
         elif name in ("valve", "integrator", "friction", "weights", "termination_penalty", "base_params"):
