@@ -95,10 +95,12 @@ class PMAEnv(gym.Env):
         self.kind = cfg.kind
         self._step_fn = stepper(cfg.kind, valve, integrator, self.backend, cfg.law)
         self._scale = cfg.kind.output_scale
-        self._consts = (self.dt, self.substeps, self._scale, self.u_max, self.weights,
-                        self.termination_penalty)
+        # the step's constant arguments, before and after the per-step ones
+        self._consts = ((self.dt, self.substeps),
+                        (self._scale, self.u_max, self.weights, self.termination_penalty))
         self._par = ParamTable(1)  # the parameters acting now, packed for the step, and their steps
-        self._params_info: tuple[int, dict] = (-1, {})
+        self._params_info: tuple[int, dict] = (-1, {})  # info["params"] of the table's version
+        self.params: PMAParams | None = None  # the parameters acting now (row 0 of the table)
         self._ref_chunk: tuple[int, list] = (-1, [])
         self._rig = cfg.rig()
         self.sensors, self.valve_dynamics = self._rig.sensors, self._rig.valve
@@ -108,11 +110,6 @@ class PMAEnv(gym.Env):
                                             dtype=np.float32)
         self._renderer = None
         self.scenario: Scenario | None = None
-
-    @property
-    def params(self) -> PMAParams:
-        """The parameters acting now."""
-        return self._par.params[0]
 
     @property
     def t(self) -> float:
@@ -157,20 +154,21 @@ class PMAEnv(gym.Env):
         """The shared step from the current state (``at_reset``: report the state as it is)."""
         u_prev, self._u = self._u, u
         k = self._k if at_reset else self._k + 1
-        table = self._par.table
-        c_step = table if at_reset else self._par.advance(k * self.dt)  # new values act from its end on
+        t, table = k * self.dt, self._par.table
+        c_step = table if at_reset else self._par.advance(t)  # new values act from the step's end on
         if self._params_info[0] != self._par.version:
+            self.params = self._par.params[0]
             self._params_info = (self._par.version, self.params.as_dict())
         ref = self._reference_at(k)
         rig = self._rig
         u_plant = u if rig.ideal_valve or at_reset else float(rig.valve_voltage(np.array([u]))[0])
-        out = self._step_fn.single(*self.state, u, u_prev, u_plant, c_step, table, *self._consts[:2],
-                                   self._karnopp, at_reset, k, self._n_steps, *ref[0], *self._consts[2:])
+        out = self._step_fn.single(*self.state, u, u_prev, u_plant, c_step, table, *self._consts[0],
+                                   self._karnopp, at_reset, k, self._n_steps, *ref[0], *self._consts[1])
         code, stuck, p, z, zdot, zddot, y, error, reward, _, truncated, obs = out
         self._k, self.state = k, (p, z, zdot)
         self._reason = rules.REASONS[code]
         self._reward, self._truncated = float(reward), bool(truncated)
-        info = step_info(self.kind, k * self.dt, p, z, zdot, zddot, y, error, ref[1], ref[0],
+        info = step_info(self.kind, t, p, z, zdot, zddot, y, error, ref[1], ref[0],
                          dict(self._params_info[1]), self.params, bool(stuck), u, self.friction,
                          self.scenario.name)
         if not rig.ideal_valve:
