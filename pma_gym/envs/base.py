@@ -168,18 +168,16 @@ class PMAEnv(gym.Env):
         self._k, self.state = k, (p, z, zdot)
         self._reason = rules.REASONS[code]
         self._reward, self._truncated = float(reward), bool(truncated)
-        info = step_info(self.kind, t, p, z, zdot, zddot, y, error, ref[1], ref[0],
-                         dict(self._params_info[1]), self.params, bool(stuck), u, self.friction,
-                         self.scenario.name)
-        if not rig.ideal_valve:
-            info["u_valve"] = u_plant
-        if rig.measured:  # the policy sees the readings; info keeps the true state
+        readings = None
+        if rig.measured:  # the policy sees the readings
             args = (np.array([p]), np.array([y]), np.array(ref[0])[:, None], np.array([u]))
             consts = (self.np_random, self._scale, self.u_max)
             obs, p_m, y_m = rig.observe_reset(1, np.array([0]), *args, *consts) if at_reset else \
                 rig.observe(*args, *consts)
-            obs = obs[0]
-            info["p_meas"], info["y_meas"] = float(p_m[0]), float(y_m[0])
+            obs, readings = obs[0], (float(p_m[0]), float(y_m[0]))
+        info = step_info(self.kind, t, p, z, zdot, zddot, y, error, ref[1], ref[0],
+                         dict(self._params_info[1]), self.params, bool(stuck), u, self.friction,
+                         self.scenario.name, None if rig.ideal_valve else u_plant, readings)
         if self._reason is not None:
             info["termination_reason"] = self._reason
         return obs, info

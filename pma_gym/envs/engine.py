@@ -208,12 +208,17 @@ class ParamTable:
 
 def step_info(kind: PlantKind, t: Any, p: Any, z: Any, zdot: Any, zddot: Any, y: Any, error: Any, ref: Any,
               ref_output: Any, params: Any, plant_params: Any, stick: Any, u: Any, friction: Any,
-              scenario: Any) -> dict[str, Any]:
-    """The ``info`` entries every step reports (floats for one plant, arrays for a batch)."""
+              scenario: Any, u_valve: Any = None, readings: tuple | None = None) -> dict[str, Any]:
+    """The ``info`` entries of a step (floats for one plant, arrays for a batch); ``u_valve``
+    where valve dynamics act, ``readings`` (p_meas, y_meas) where sensors measure."""
     info = {
         "t": t, "p": p, "z": z, "zdot": zdot, "zddot": zddot, "y": y, "error": error,
         "ref": ref, "ref_output": ref_output, "params": params, "plant_params": plant_params,
         "stick": stick, "u": u, "friction": friction, "scenario": scenario,
     }
     info.setdefault(kind.output_key, y)  # "alpha" for the joint; the length plant has "z"
+    if u_valve is not None:
+        info["u_valve"] = u_valve
+    if readings is not None:  # the policy sees the readings; info keeps the true state
+        info["p_meas"], info["y_meas"] = readings
     return info

@@ -252,21 +252,14 @@ class PMAVectorEnv(VectorEnv):
         out = self._step_fn.step(*sub, table, table, self._is_karnopp[ix], np.ones(len(ix), dtype=bool),
                                  self._k[ix], self._n_steps[ix], ref_out, self._consts)
         code, stuck, _, _, _, zddot, y, error = out[:8]
-        info = self._build_info(ix, self._k[ix] * self.dt, ref_out.T, ref_len.T, stuck, zddot, y, error, code)
-        obs = out[-1]
-        if not self._rig.ideal_valve:
-            info["u_valve"], info["_u_valve"] = self._u[ix].copy(), np.ones(len(ix), dtype=bool)
+        obs, readings = out[-1], None
         if self._rig.measured:
-            obs, p_m, y_m = self._rig.observe_reset(
+            obs, *readings = self._rig.observe_reset(
                 self.num_envs, ix, self._p[ix], y, ref_out, self._u[ix], [self._rngs[i] for i in ix],
                 self._consts[2], self.u_max)
-            self._add_readings(info, p_m, y_m)
+        info = self._build_info(ix, self._k[ix] * self.dt, ref_out.T, ref_len.T, stuck, zddot, y, error, code,
+                                self._u[ix], readings)
         return obs, info
-
-    @staticmethod
-    def _add_readings(info: dict, p_m: np.ndarray, y_m: np.ndarray) -> None:
-        true = np.ones(p_m.shape[0], dtype=bool)
-        info.update(p_meas=p_m, y_meas=y_m, _p_meas=true, _y_meas=true)
 
     def _names_dict(self, ix: Any) -> tuple[np.ndarray, np.ndarray]:
         """``info["friction"]`` and ``info["scenario"]``: copies, read-only and kept until a reset
@@ -278,12 +271,14 @@ class PMAVectorEnv(VectorEnv):
             self._names_info = tuple(readonly(a.copy()) for a in names)
         return self._names_info
 
-    def _build_info(self, ix, t, ref_out, ref_len, stuck, zddot, y, error, code) -> dict[str, Any]:
+    def _build_info(self, ix, t, ref_out, ref_len, stuck, zddot, y, error, code, u_plant,
+                    readings) -> dict[str, Any]:
         p, z, zdot, u = self._p[ix], self._z[ix], self._zdot[ix], self._u[ix]
         m = p.shape[0]
         true = self._true if m == self.num_envs else np.ones(m, dtype=bool)
         info = step_info(self.kind, t, p.copy(), z.copy(), zdot.copy(), zddot, y, error, ref_len, ref_out,
-                         *self._par.info(ix, true), stuck, u.copy(), *self._names_dict(ix))
+                         *self._par.info(ix, true), stuck, u.copy(), *self._names_dict(ix),
+                         None if self._rig.ideal_valve else u_plant.copy(), readings)
         for key in list(info):
             info["_" + key] = true
         ended = code != 0
@@ -353,13 +348,12 @@ class PMAVectorEnv(VectorEnv):
             self._step_fn.step(self._p, self._z, self._zdot, u, u_prev, u_plant, c_step, self._table,
                                self._is_karnopp, resetting, self._k, self._n_steps, ref_out, self._consts,
                                self.threads)
-        info = self._build_info(slice(None), t, ref_out.T, ref_len.T, stuck, zddot, y, error, code)
-        if not self._rig.ideal_valve:
-            info["u_valve"], info["_u_valve"] = u_plant.copy(), self._true
+        readings = None
         if self._rig.measured:
-            obs, p_m, y_m = self._rig.observe(self._p, y, ref_out, u, self._rngs, self._consts[2], self.u_max,
-                                              fresh=resetting)
-            self._add_readings(info, p_m, y_m)
+            obs, *readings = self._rig.observe(self._p, y, ref_out, u, self._rngs, self._consts[2],
+                                               self.u_max, fresh=resetting)
+        info = self._build_info(slice(None), t, ref_out.T, ref_len.T, stuck, zddot, y, error, code, u_plant,
+                                readings)
         done = terminated | truncated
         if self.autoreset_mode == AutoresetMode.SAME_STEP and done.any():
             dix = np.flatnonzero(done)
