@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from collections import namedtuple
+
 import numpy as np
 
 from pma_gym.envs.batch_info import merge_info, scatter_info, take_info
@@ -42,3 +44,18 @@ def test_merge_replaces_the_reset_rows_and_clears_their_termination() -> None:
     assert out["termination_reason"].tolist() == [None, None, None]
     assert not out["_termination_reason"].any()
     assert info["t"].tolist() == [0.1, 0.2, 0.3]  # the input is left as it was
+
+
+def test_a_namedtuple_of_arrays_is_taken_and_spread_field_by_field() -> None:
+    cols = namedtuple("cols", "ms L")
+    info = {"plant_params": cols(np.array([1.0, 2.0, 3.0]), np.array([0.3, 0.3, 0.4])),
+            "_plant_params": np.ones(3, dtype=bool)}
+    sub = take_info(info, np.array([2]))
+    assert sub["plant_params"].ms.tolist() == [3.0] and sub["plant_params"].L.tolist() == [0.4]
+    spread = scatter_info(sub, np.array([2]), 3)
+    assert spread["plant_params"].ms.tolist() == [0.0, 0.0, 3.0]
+    assert spread["_plant_params"].tolist() == [False, False, True]
+    reset = {"plant_params": cols(np.array([9.0]), np.array([0.5])), "_plant_params": np.ones(1, dtype=bool)}
+    merged = merge_info(info, reset, np.array([1]), 3)
+    assert merged["plant_params"].ms.tolist() == [1.0, 9.0, 3.0] and merged["plant_params"].L[1] == 0.5
+    assert info["plant_params"].ms[1] == 2.0 and not merged["plant_params"].ms.flags.writeable

@@ -40,11 +40,12 @@ def _spread(val: np.ndarray, ix: np.ndarray, n: int, base: np.ndarray | None = N
 
 
 def _spread_fields(val: Any, ix: np.ndarray, n: int, base: Any = None) -> Any:
-    """A namedtuple of arrays spread as ``_spread``, field by field."""
-    parts = (np.asarray(f) for f in val)
-    if base is None:
-        return type(val)(*(_spread(f, ix, n) for f in parts))
-    return type(val)(*(_spread(f, ix, n, np.asarray(b)) for f, b in zip(parts, base, strict=True)))
+    """A namedtuple of arrays spread as ``_spread``, field by field (read-only, as the env's)."""
+    bases = [None] * len(val) if base is None else [np.asarray(b) for b in base]
+    fields = [_spread(np.asarray(f), ix, n, b) for f, b in zip(val, bases, strict=True)]
+    for f in fields:
+        f.flags.writeable = False
+    return type(val)(*fields)
 
 
 def take_info(info: dict, ix: np.ndarray) -> dict:

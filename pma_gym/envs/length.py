@@ -66,7 +66,8 @@ class PMALengthEnv(PMAEnv):
 
     ``t, p, z, zdot, zddot`` (plant's own acceleration, zero in stick), ``y`` (output), ``error``,
     ``ref`` (z_d and three derivatives, m), ``ref_output`` (same, output units), ``params`` (dict
-    of current parameter values), ``stick``, ``u`` (applied voltage), ``friction``, ``scenario``.
+    of current parameter values), ``plant_params`` (the same as the env holds them: its frozen
+    ``PMAParams``), ``stick``, ``u`` (applied voltage), ``friction``, ``scenario``.
 
     ## Arguments
 

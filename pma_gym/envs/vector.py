@@ -10,7 +10,8 @@ rounding.
 Observation, reward, termination and ``info`` are those of ``PMALengthEnv`` / ``PMAJointEnv``,
 batched: ``info`` is a dict of arrays with ``_key`` masks, as gymnasium's vector envs give;
 ``ref`` and ``ref_output`` are ``(N, 4)`` float arrays, ``params`` a dict of ``(N,)`` arrays,
-``friction``, ``scenario`` and ``termination_reason`` object arrays.
+``plant_params`` a ``pma_gym.model.fast.ParTuple`` of read-only ``(N,)`` arrays (the parameters as
+the step uses them), ``friction``, ``scenario`` and ``termination_reason`` object arrays.
 
 ```python
 import gymnasium as gym, pma_gym
