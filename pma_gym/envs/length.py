@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from pma_gym.envs.base import PMAEnv
+from pma_gym.plants import PLANTS
 
 
 class PMALengthEnv(PMAEnv):
@@ -65,7 +66,8 @@ class PMALengthEnv(PMAEnv):
 
     ``t, p, z, zdot, zddot`` (plant's own acceleration, zero in stick), ``y`` (output), ``error``,
     ``ref`` (z_d and three derivatives, m), ``ref_output`` (same, output units), ``params`` (dict
-    of current parameter values), ``stick``, ``u`` (applied voltage), ``friction``, ``scenario``.
+    of current parameter values), ``plant_params`` (the same as the env holds them: its frozen
+    ``PMAParams``), ``stick``, ``u`` (applied voltage), ``friction``, ``scenario``.
 
     ## Arguments
 
@@ -86,4 +88,4 @@ class PMALengthEnv(PMAEnv):
     * v0: initial version.
     """
 
-    plant_kind = "length"
+    kind = PLANTS["length"]
