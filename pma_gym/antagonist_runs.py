@@ -140,16 +140,18 @@ def references(runs: list[Run], t: np.ndarray, params: PMAParams, joint: ant.Ant
     return theta, (s, slope * sigma1)
 
 
-def plant_parameters(runs: list[Run], t: float, params: PMAParams, joint: ant.AntagonistParams,
+def plant_parameters(runs: list[Run], t: float | np.ndarray, params: PMAParams, joint: ant.AntagonistParams,
                      friction: str | None = None) -> tuple[PMAParams, ant.AntagonistParams]:
-    """The plant's parameters of every run at time t, as arrays over the runs where they differ.
+    """The plant's parameters of every run at time t (one time, or one per run), as arrays over
+    the runs where they differ.
 
     The runs' own settings and steps replace the fields of ``params``/``joint``; a mass step
     (``mass_time``) then scales m and J. Under a batch that mixes friction laws (``friction``
     None: each run's own), the viscous runs get zero Karnopp thresholds, which never stick.
     """
-    changes = [r.changes_at(t) for r in runs]
     n = len(runs)
+    times = np.broadcast_to(np.asarray(t, dtype=float), (n,))
+    changes = [r.changes_at(float(ti)) for r, ti in zip(runs, times, strict=True)]
 
     def column(base: object, name: str) -> dict[str, np.ndarray]:
         if not any(name in c for c in changes):
@@ -159,7 +161,8 @@ def plant_parameters(runs: list[Run], t: float, params: PMAParams, joint: ant.An
 
     par = {k: v for name in PARAM_FIELDS for k, v in column(params, name).items()}
     jnt = {k: v for name in JOINT_FIELDS for k, v in column(joint, name).items()}
-    factor = np.array([r.mass_factor if t >= r.mass_time - 1e-12 else 1.0 for r in runs])
+    factor = np.array([r.mass_factor if ti >= r.mass_time - 1e-12 else 1.0
+                       for r, ti in zip(runs, times, strict=True)])
     if np.any(factor != 1.0):
         jnt["m"] = jnt.get("m", joint.m) * factor
         jnt["J"] = jnt.get("J", joint.J) * factor
