@@ -141,13 +141,16 @@ def references(runs: list[Run], t: np.ndarray, params: PMAParams, joint: ant.Ant
 
 
 def plant_parameters(runs: list[Run], t: float | np.ndarray, params: PMAParams, joint: ant.AntagonistParams,
-                     friction: str | None = None) -> tuple[PMAParams, ant.AntagonistParams]:
+                     friction: str | None = None,
+                     mixed: bool | None = None) -> tuple[PMAParams, ant.AntagonistParams]:
     """The plant's parameters of every run at time t (one time, or one per run), as arrays over
     the runs where they differ.
 
     The runs' own settings and steps replace the fields of ``params``/``joint``; a mass step
     (``mass_time``) then scales m and J. Under a batch that mixes friction laws (``friction``
-    None: each run's own), the viscous runs get zero Karnopp thresholds, which never stick.
+    None: each run's own), the viscous runs get zero Karnopp thresholds, which never stick;
+    ``mixed`` says whether the batch mixes them when ``runs`` is only part of it (None: judged
+    from ``runs``).
     """
     n = len(runs)
     times = np.broadcast_to(np.asarray(t, dtype=float), (n,))
@@ -166,7 +169,7 @@ def plant_parameters(runs: list[Run], t: float | np.ndarray, params: PMAParams, 
     if np.any(factor != 1.0):
         jnt["m"] = jnt.get("m", joint.m) * factor
         jnt["J"] = jnt.get("J", joint.J) * factor
-    if friction is None and len({r.friction for r in runs}) > 1:
+    if friction is None and (len({r.friction for r in runs}) > 1 if mixed is None else mixed):
         viscous = np.array([r.friction == "viscous" for r in runs])
         for name in ("omega_thr", "tau_thr"):
             jnt[name] = np.where(viscous, 0.0, jnt.get(name, getattr(joint, name)))

@@ -107,9 +107,10 @@ class PMAAntagonistVectorEnv(VectorEnv):
         self._started = False
 
     def _per_env(self, value: Any, name: str) -> list[Any]:
+        """One entry per env: a list of N, or the same value for all (a state of four numbers)."""
         n = self.engine.n
-        if isinstance(value, (list, tuple)) and not (name == "state" and len(value) == 4 and n != 4
-                                                     and np.ndim(value[0]) == 0):
+        one_state = name == "state" and np.ndim(value) == 1
+        if isinstance(value, (list, tuple, np.ndarray)) and not one_state:
             if len(value) != n:
                 raise ValueError(f"{name} has {len(value)} entries; it must have num_envs = {n}")
             return list(value)

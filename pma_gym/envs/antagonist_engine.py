@@ -20,7 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from pma_gym.antagonist_runs import Run, plant_parameters
+from pma_gym.antagonist_runs import JOINT_FIELDS, PARAM_FIELDS, Run, plant_parameters
 from pma_gym.envs.rules import OBS_BOUND, P_CENTRE, P_SPAN
 from pma_gym.envs.vector_reference import BatchedReference
 from pma_gym.model import antagonist as ant
@@ -114,6 +114,7 @@ class AntagonistEngine:
         self.base_params, self.base_joint = params or PMAParams(), joint or ant.AntagonistParams()
         n = self.n
         self.runs: list[Run | None] = [None] * n
+        self.names = np.full(n, None, dtype=object)  # each run's name, for info
         self.theta_ref, self.p_bar_ref = BatchedReference(n), BatchedReference(n)
         self.theta, self.omega, self.p1, self.p2 = (np.zeros(n) for _ in range(4))
         self.u = np.zeros((n, 2))
@@ -122,6 +123,8 @@ class AntagonistEngine:
         self.p0_ref = np.zeros(n)  # the ambient pressure of each run's start: sigma_d = 2 (p0 + p_bar_d)
         self.next_change = np.full(n, math.inf)
         self.params, self.joint, self.law = self.base_params, self.base_joint, "viscous"
+        self._cols: tuple[dict, dict] = ({}, {})  # PMAParams and AntagonistParams fields set by some run
+        self._mixed = False  # whether the batch mixes friction laws (viscous plants: zero thresholds)
         self.refs = (np.zeros((4, n)), np.zeros((2, n)))  # the references now, as ``references`` gives them
 
     # ----------------------------------------------------------------- episodes
@@ -134,12 +137,14 @@ class AntagonistEngine:
             base = {"params": self.base_params, "joint": self.base_joint}
             run = src if src != RANDOM else sample_run(rngs[j], **base)
             self.runs[i] = run
+            self.names[i] = run.name
             self.theta_ref.set(int(i), run.theta)
             self.p_bar_ref.set(int(i), run.p_bar)
         self.k[ix] = 0
         self.u[ix] = 0.0
         self.n_steps[ix] = [int(round(self.runs[i].duration / self.dt)) for i in ix]
-        self._update_params(force=True)
+        self.next_change[ix] = -math.inf  # their parameters are due now
+        self._update_params()
         self.p0_ref[ix] = np.broadcast_to(self.params.p0, (self.n,))[ix]
         th, sg = self.refs = self.references()
         p1, p2 = ant.flat_pressures(th[0], th[1], th[2], sg[0], self.params, self.joint)
@@ -150,17 +155,33 @@ class AntagonistEngine:
                 if states[j] is not None:
                     self.theta[i], self.omega[i], self.p1[i], self.p2[i] = check_state(states[j])
 
-    def _update_params(self, force: bool = False) -> None:
-        """The plant parameters acting now: recomputed where a run's step (or its start) is due."""
+    def _update_params(self) -> None:
+        """The plant parameters acting now, recomputed for the plants whose run has a step due (or
+        that were just reset) and scattered into per-field columns over the batch."""
         t = self.k * self.dt
         due = t >= self.next_change - 1e-12
-        if not (force or due.any()):
+        if not due.any():
             return
-        self.params, self.joint = plant_parameters(self.runs, t, self.base_params, self.base_joint,
-                                                   self.friction)
-        karnopp = any(r.friction == "karnopp" for r in self.runs)
-        self.law = self.friction or ("karnopp" if karnopp else "viscous")
-        for i in range(self.n) if force else np.flatnonzero(due):
+        laws = {r.friction for r in self.runs}
+        mixed = self.friction is None and len(laws) > 1
+        if mixed != self._mixed:  # the zero thresholds of the viscous plants change everywhere
+            self._mixed, due = mixed, np.ones(self.n, dtype=bool)
+        ix = np.flatnonzero(due)
+        sub = plant_parameters([self.runs[i] for i in ix], t[ix], self.base_params, self.base_joint,
+                               self.friction, mixed)
+        for base, part, cols in zip((self.base_params, self.base_joint), sub, self._cols, strict=True):
+            for name in (PARAM_FIELDS if base is self.base_params else JOINT_FIELDS):
+                value = getattr(part, name)
+                if np.ndim(value) == 0 and name not in cols:
+                    continue  # no run has set this field: the base value
+                if name not in cols:
+                    cols[name] = np.full(self.n, float(getattr(base, name)))
+                cols[name][ix] = value
+        par, jnt = self._cols
+        self.params = self.base_params.with_changes(**par) if par else self.base_params
+        self.joint = self.base_joint.with_changes(**jnt) if jnt else self.base_joint
+        self.law = self.friction or ("karnopp" if "karnopp" in laws else "viscous")
+        for i in ix:
             later = [w for w in _change_times(self.runs[i]) if not t[i] >= w - 1e-12]
             self.next_change[i] = later[0] if later else math.inf
 
@@ -231,7 +252,7 @@ class AntagonistEngine:
             "p1": self.p1.copy(), "p2": self.p2.copy(), "theta_dd": np.broadcast_to(acc, (self.n,)).copy(),
             "theta_ref": th.T.copy(), "sigma_ref": sg.T.copy(), "u": self.u.copy(),
             "slack": np.stack([np.broadcast_to(s1, (self.n,)), np.broadcast_to(s2, (self.n,))], axis=1),
-            "termination_reason": reasons, "scenario": np.array([r.name for r in self.runs], dtype=object),
+            "termination_reason": reasons, "scenario": self.names.copy(),
             "plant_params": (self.params, self.joint),
         }
 
