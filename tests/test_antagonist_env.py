@@ -41,9 +41,11 @@ def test_make_vec_gives_the_batched_env():
 
 def test_single_and_batched_agree():
     """Env i of the batch (seed s + i) is the single env reset with seed s + i, action for action,
-    through an autoreset (the second run is 0.05 s long)."""
-    short = dataclasses.replace(antagonist_run("antagonist-cocon"), duration=0.05)
-    scenarios = ["random", short, "antagonist-fast"]
+    through an autoreset (the second run is 0.05 s long, with a supply step at 0.02 s and a link
+    mass step at 0.03 s, met again after each restart) and in a batch that mixes friction laws."""
+    short = dataclasses.replace(antagonist_run("antagonist-cocon"), duration=0.05,
+                                steps=((0.02, {"ps": 2.5e5}),), mass_time=0.03, mass_factor=1.2)
+    scenarios = ["random", short, "antagonist-friction-high"]
     rng = np.random.default_rng(7)
     actions = rng.uniform(-6.0, 6.0, (80, 3, 2))  # beyond u_max too: clipped alike
     envs = PMAAntagonistVectorEnv(3, scenario=scenarios)
@@ -62,7 +64,10 @@ def test_single_and_batched_agree():
                 o, _ = env.reset()
                 r, te, tr = 0.0, False, False
             else:
-                o, r, te, tr, _ = env.step(a[i])
+                o, r, te, tr, info = env.step(a[i])
+                if i == 1 and k == 35:  # both steps of the short run have happened
+                    par, jnt = info["plant_params"]
+                    assert float(par.ps) == 2.5e5 and float(jnt.m) == pytest.approx(1.2 * 0.15, rel=1e-12)
             restart = te or tr
             np.testing.assert_array_equal(o, batch[k][0][i])
             assert (r, te, tr) == (batch[k][1][i], batch[k][2][i], batch[k][3][i])

@@ -16,6 +16,7 @@ and one valve); it joins that table when the core is generic over the state layo
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Sequence
 from typing import Any
 
@@ -66,6 +67,13 @@ def _check_options(options: dict | None) -> dict:
     if unknown:
         raise ValueError(f"unknown reset option(s) {unknown}; valid are {list(_OPTIONS)}")
     return options
+
+
+def _scalars(params: Any) -> Any:
+    """A parameter object of a batch of one with its array fields as plain numbers."""
+    arrays = {f.name: float(np.ravel(getattr(params, f.name))[0]) for f in dataclasses.fields(params)
+              if f.init and np.ndim(getattr(params, f.name)) > 0}
+    return params.with_changes(**arrays) if arrays else params
 
 
 class PMAAntagonistVectorEnv(VectorEnv):
@@ -256,6 +264,8 @@ class PMAAntagonistEnv(gym.Env):
         self.action_space, self.observation_space = _spaces(self.u_max)
         self._renderer: Any = None
         self._started = False
+        self._params_of: Any = None  # the engine's parameters that ``_plant_params`` shows
+        self._plant_params: tuple = ()
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=check_seed(seed))
@@ -282,6 +292,10 @@ class PMAAntagonistEnv(gym.Env):
         out = {k: (v if k == "plant_params" else v[0]) for k, v in self.engine.info(code).items()}
         for k in ("t", "theta", "omega", "p1", "p2", "theta_dd"):
             out[k] = float(out[k])
+        if self._params_of is not out["plant_params"][0]:  # the batch of one's fields as numbers
+            self._params_of = out["plant_params"][0]
+            self._plant_params = tuple(_scalars(p) for p in out["plant_params"])
+        out["plant_params"] = self._plant_params
         return out
 
     @property
