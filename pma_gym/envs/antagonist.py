@@ -84,7 +84,8 @@ class PMAAntagonistVectorEnv(VectorEnv):
         scenario: one scenario (catalogue name, ``"random"`` or a ``Run``) for all envs, or N of them.
         autoreset_mode: ``"next_step"`` only (as ``SyncVectorEnv``'s default): an env that ended
             resets on the next step, which returns its reset observation, reward 0 and no end.
-        **kwargs: the engine's arguments (as ``PMAParams``-level options of the single env).
+        **kwargs: the single env's plant and reward arguments (valve, force_law, friction, dt,
+            substeps, u_max, params, joint, weights, scales, termination_penalty).
 
     ``reset(seed=s)`` seeds env i with ``s + i``, so env i reproduces a single env reset with seed
     ``s + i``; ``options`` as the single env's, where ``scenario`` and ``state`` may also be lists

@@ -132,9 +132,9 @@ class AntagonistEngine:
               states: Sequence[Any] | None = None) -> None:
         """Start new episodes in plants ``ix`` (their resolved scenarios, generators and optional
         start states (theta, omega, p1, p2)); the others keep theirs."""
+        base = {"params": self.base_params, "joint": self.base_joint}  # the sampler's feasibility check
         for j, i in enumerate(ix):
             src = resolve_run(scenarios[j])
-            base = {"params": self.base_params, "joint": self.base_joint}
             run = src if src != RANDOM else sample_run(rngs[j], **base)
             self.runs[i] = run
             self.names[i] = run.name
