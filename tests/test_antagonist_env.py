@@ -220,3 +220,19 @@ def test_every_catalogue_run_starts_at_rest_on_its_reference():
     np.testing.assert_allclose(info["p1"] + info["p2"], info["sigma_ref"][:, 0], rtol=1e-12)
     assert not info["slack"].any()
     assert info["scenario"].tolist() == list(ANTAGONIST_RUNS)
+
+
+def test_karnopp_friction_holds_a_small_net_torque():
+    """At theta = 0 a 1000 Pa pressure difference gives r A(z_n) dp = 2.0e-3 N m by hand, below the
+    torque threshold 6e-3 N m: with Karnopp friction the joint sticks (J9), viscous it turns."""
+    p = P.p0 + 0.8 * BAR
+    area = P.a10 * 0.125**2 - P.a8
+    assert 0.012 * area * 1000.0 < 0.5 * 0.012
+    moved = {}
+    for law in ("karnopp", "viscous"):
+        env = PMAAntagonistEnv(friction=law)
+        env.reset(options={"state": (0.0, 0.0, p + 1000.0, p)})
+        for _ in range(5):
+            _, _, _, _, info = env.step([0.0, 0.0])
+        moved[law] = info["theta"]
+    assert moved["karnopp"] == 0.0 and moved["viscous"] > 1e-6
