@@ -106,9 +106,9 @@ def test_slack_tendon_is_clamped_and_flagged():
     assert seen and p2 < P.p0
 
 
-def _flatness_loop(envs: PMAAntagonistVectorEnv, steps: int) -> np.ndarray:
+def _flatness_loop(envs: PMAAntagonistVectorEnv, steps: int, valve: str = "physical") -> np.ndarray:
     """The angles of the batched env under the oracle flatness controller with the exact state."""
-    ctrl = AntagonistFlatness()
+    ctrl = AntagonistFlatness(valve=valve)
     _, info = envs.reset(seed=0)
     angles = [info["theta"]]
     for _ in range(steps):
@@ -134,6 +134,23 @@ def test_flatness_in_the_env_equals_the_model_loop_runner():
     np.testing.assert_allclose(got[:, 1], trace.theta[:301, 1], rtol=0, atol=1e-12)
     np.testing.assert_allclose(got[:, 0], trace.theta[:301, 0], rtol=0, atol=1e-12)
     assert np.max(np.abs(got[:, 0] - trace.theta_ref[:301, 0])) < 1.5e-4  # it tracks: max <= 0.15 mrad
+
+
+def test_thesis_valve_in_the_env_equals_the_model_loop_runner():
+    run = dataclasses.replace(antagonist_run("antagonist-step"), duration=0.4)
+    trace = simulate([run], AntagonistFlatness(valve="thesis"), valve="thesis")
+    got = _flatness_loop(PMAAntagonistVectorEnv(1, scenario=run, valve="thesis"), 400, "thesis")
+    np.testing.assert_allclose(got[:, 0], trace.theta[:, 0], rtol=0, atol=1e-12)
+
+
+def test_observation_is_scaled_as_tabulated():
+    """At the start of antagonist-cocon: at rest at 0.5 rad, sigma_d = 2 (p0 + 0.4 bar), no voltage."""
+    env = PMAAntagonistEnv(scenario="antagonist-cocon")
+    obs, info = env.reset(seed=0)
+    hand = [(info["p1"] - 3e5) / 2e5, (info["p2"] - 3e5) / 2e5, 0.5 / 1.5, 0.0, 0.5 / 1.5, 0.0, 0.0, 0.0,
+            (P.p0 + 0.4 * BAR - 3e5) / 2e5, 0.0, 0.0, 0.0]
+    np.testing.assert_allclose(obs, np.array(hand, dtype=np.float32), rtol=1e-6, atol=1e-7)
+    assert obs.dtype == np.float32
 
 
 def test_bad_inputs_give_clear_errors():
