@@ -25,7 +25,8 @@ from typing import Any
 
 import numpy as np
 
-from baselines.observer import StateEstimator, model_acceleration
+from baselines.observer import StateEstimator
+from baselines.readings import ParamsReader, VoltagePolicy, batch, model_acceleration, reference
 from pma_gym.model.muscle import (
     THESIS_LAW,
     ForceLaw,
@@ -174,14 +175,15 @@ def flatness_voltage(
     return voltage_for_mass_flow(mdot, p, params, valve, u_max)
 
 
-class FlatnessController:
+class FlatnessController(VoltagePolicy):
     """The thesis' flatness-based controller on the policy protocol (``reset``, ``act``).
 
     Args:
         plant: ``"length"`` (vertical mass) or ``"joint"``; ``reset(env)`` takes the env's kind.
         poles: the three error poles (default -25 x3: K2 = 75, K1 = 1875, K0 = 15625, Table 5.1).
         knowledge: ``"oracle"``: the controller uses the plant's current parameters from
-            ``info["params"]`` each step, as the thesis does (it sees every mass, ps or T step);
+            ``info["plant_params"]`` (or ``info["params"]``) each step, as the thesis does (it
+            sees every mass, ps or T step);
             ``"nominal"``: it uses ``params`` (default ``PMAParams()``, i.e. Table 4.1 with
             ms = 1.0 kg) and is blind to the scenario's initial values and steps; pass e.g.
             ``PMAParams(ms=0.75)`` to give it the right nominal mass.
@@ -200,8 +202,9 @@ class FlatnessController:
             ``info["y_meas"]`` and estimates z', z''; ``reset(env)`` takes the observer's period
             from the env's ``dt`` (or ``control_period``) and its delay from ``env.sensors.delay``.
 
-    ``act(obs, info)`` reads ``p, z, zdot, zddot, ref`` (length units) and, for the oracle,
-    ``params`` from ``info`` and returns ``np.array([U], dtype=np.float32)`` in [-u_max, u_max].
+    ``act_batch(obs, info)`` reads ``p, z, zdot, zddot, ref`` (length units) and, for the oracle,
+    the parameters from a batched env's ``info`` and returns ``(N, 1)`` float32 voltages in
+    [-u_max, u_max]; ``act(obs, info)`` is its batch of one (``baselines.readings``).
     """
 
     def __init__(
@@ -234,9 +237,7 @@ class FlatnessController:
         if observer is not None:
             self._estimator = StateEstimator(observer, plant, self.force_law)
             self._estimator.dt = float(control_period or 1e-3)
-        self._cached_dict: dict | None = None
-        self._cached_params: PMAParams = self.params
-        self._batch_cache: tuple[dict, PMAParams] | None = None
+        self._read_params = ParamsReader()
 
     @property
     def load(self) -> str:
@@ -244,7 +245,7 @@ class FlatnessController:
 
     def reset(self, env: Any = None) -> None:
         """Start an episode; with an env, adopt its plant kind, ``u_max`` and valve."""
-        self._cached_dict, self._batch_cache = None, None
+        self._read_params.reset()
         if self._estimator is not None:  # started on the first reading of the episode
             self._estimator.reset()
         if env is None:
@@ -264,72 +265,21 @@ class FlatnessController:
         if self._estimator is not None:
             self._estimator.reset(env, self.control_period)
 
-    def _believed_params(self, info: dict) -> PMAParams:
-        if self.knowledge == "nominal":
-            return self.params
-        d = info.get("params")
-        if d is None:
-            raise ValueError("knowledge='oracle' needs info['params'] (the plant's current parameters)")
-        if isinstance(d, PMAParams):
-            return d
-        if d != self._cached_dict:  # rebuild only when the scenario stepped a parameter
-            self._cached_params = PMAParams(**d)
-            self._cached_dict = dict(d)
-        return self._cached_params
-
-    def voltage(self, info: dict) -> float:
-        """The unsaturated-then-clipped control voltage for one plant, V."""
-        par = self._believed_params(info)
-        if self._observer_spec is not None:
-            p, z, zdot, zddot = (float(np.squeeze(v)) for v in self._estimator(info, par))
-        else:
-            p, z, zdot = info["p"], info["z"], info["zdot"]
-            if self.acceleration == "measured":
-                zddot = info["zddot"]
-            else:
-                zddot = model_acceleration(p, z, zdot, par, self.load, self.force_law)
-        u = flatness_voltage(
-            p, z, zdot, zddot, info["ref"], par, self.gains, self.load, self.valve, self.u_max,
-            self.force_law,
-        )
-        return float(u)
-
-    def act(self, obs: np.ndarray, info: dict) -> np.ndarray:
-        return np.array([self.voltage(info)], dtype=np.float32)
-
-    def act_batch(self, obs: np.ndarray, info: dict) -> np.ndarray:
-        """Actions ``(N, 1)`` float32 for a batched vector env's ``info`` (``pma_gym.envs.vector``):
-        arrays ``p, z, zdot, zddot`` of shape (N,), ``ref`` (N, 4) in length units and, for the
-        oracle, ``params`` as a dict of (N,) arrays (gymnasium's ``_name`` masks are ignored)."""
-        if self.knowledge == "nominal":
-            par = self.params
-        else:
-            d = info.get("params")
-            if d is None:
-                raise ValueError("knowledge='oracle' needs info['params'] (the plant's current parameters)")
-            par = self._batch_params(d)
-        if self._observer_spec is not None:
+    def voltages(self, info: dict) -> Any:
+        """The clipped control voltages of the plants of ``info``, V: (N,) for a batched env's,
+        one value for a single env's (``baselines.readings``)."""
+        par = self.params if self.knowledge == "nominal" else self._read_params(info)
+        if self._estimator is not None:
             p, z, zdot, zddot = self._estimator(info, par)
         else:
-            p, z, zdot = (np.asarray(info[k], dtype=float) for k in ("p", "z", "zdot"))
+            p, z, zdot = batch(info, "p"), batch(info, "z"), batch(info, "zdot")
             if self.acceleration == "measured":
-                zddot = np.asarray(info["zddot"], dtype=float)
+                zddot = batch(info, "zddot")
             else:
                 zddot = model_acceleration(p, z, zdot, par, self.load, self.force_law)
-        ref = np.asarray(info["ref"], dtype=float)
-        u = flatness_voltage(
-            p, z, zdot, zddot, tuple(ref.T), par, self.gains, self.load, self.valve, self.u_max,
-            self.force_law,
-        )
-        return np.asarray(u, dtype=np.float32).reshape(-1, 1)
+        return flatness_voltage(p, z, zdot, zddot, reference(info), par, self.gains, self.load,
+                                self.valve, self.u_max, self.force_law)
 
-    def _batch_params(self, d: dict) -> PMAParams:
-        vals = {k: v for k, v in d.items() if not k.startswith("_")}
-        old = self._batch_cache
-        if old is not None and old[0].keys() == vals.keys() and all(
-            vals[k] is v or np.array_equal(vals[k], v) for k, v in old[0].items()
-        ):
-            return old[1]
-        par = PMAParams(**{k: np.array(v, dtype=float) for k, v in vals.items()})
-        self._batch_cache = (vals, par)  # holds the arrays, so identity checks stay valid
-        return par
+    def voltage(self, info: dict) -> float:
+        """The control voltage of the one plant of a single env's ``info`` (row 0 of ``voltages``), V."""
+        return float(np.ravel(self.voltages(info))[0])

@@ -33,26 +33,12 @@ from typing import Any
 
 import numpy as np
 
+from baselines.readings import MEASURED_KEYS, batch, model_acceleration
 from pma_gym.model.load import LOADS
 from pma_gym.model.muscle import ForceLaw, resolve_force_law
-from pma_gym.model.plant import net_force, slip_acceleration
 from pma_gym.params import PMAParams
 from pma_gym.plants import plant_kind
 from pma_gym.validation import check_positive, resolve
-
-#: the info entries an observer-based controller reads: measured pressure [Pa] and output [m or rad]
-MEASURED_KEYS = ("p_meas", "y_meas")
-
-
-def model_acceleration(p: Any, z: Any, zdot: Any, params: PMAParams, load: str = "vertical",
-                       force_law: str | ForceLaw = "thesis") -> Any:
-    """z'' reconstructed from the slip model (F_net - C*z')/ms (thesis 4.27), m/s^2.
-
-    Unlike the plant's own acceleration it is not zero in stick; docs/model.md 2 shows this lets the loop
-    lock in stick with a standing error.
-    """
-    f_muscle = resolve_force_law(force_law).force(p, z, params)
-    return slip_acceleration(net_force(LOADS[load](z, params), f_muscle, z, params), zdot, params)
 
 
 def chain_matrix(dt: float) -> np.ndarray:
@@ -186,8 +172,7 @@ class StateEstimator:
 
     def __call__(self, info: dict, params: PMAParams) -> tuple[Any, Any, Any, Any]:
         try:
-            p = np.atleast_1d(np.asarray(info[self.MEASURED_KEYS[0]], dtype=float))
-            y = np.atleast_1d(np.asarray(info[self.MEASURED_KEYS[1]], dtype=float))
+            p, y = (np.atleast_1d(batch(info, k)) for k in self.MEASURED_KEYS)
         except KeyError:
             raise ValueError(f"an observer needs the measured values {list(self.MEASURED_KEYS)} in info "
                              "(an env with sensors other than the ideal ones gives them)") from None

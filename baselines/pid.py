@@ -15,6 +15,9 @@ The derivative uses the measured rate ``info["zdot"]`` (no numerical differentia
 integrator is frozen while the output saturates in the direction that would grow it
 (conditional integration anti-windup).
 
+The controller runs N plants at once (``act_batch``, one integrator per plant; a row whose
+``info["t"]`` is 0 starts an episode with its integrator cleared); ``act`` is its batch of one.
+
 The gains (``DEFAULT_GAINS``) come from the grid search on the nominal plant in
 ``benchmarks/tune_pid.py``, whose docstring says how they were chosen.
 """
@@ -25,6 +28,8 @@ from typing import Any
 
 import numpy as np
 
+from baselines.observer import StateEstimator
+from baselines.readings import VoltagePolicy, batch, reference
 from pma_gym.model.muscle import THESIS_LAW, resolve_force_law
 from pma_gym.model.plant import equilibrium_pressure
 from pma_gym.params import PMAParams
@@ -40,7 +45,7 @@ DEFAULT_GAINS: dict[str, tuple[float, float, float, float]] = {
 NOMINAL = {"length": PMAParams(ms=1.0), "joint": PMAParams(ms=0.75)}
 
 
-class PID:
+class PID(VoltagePolicy):
     """Cascaded PID position / P pressure controller on the policy protocol.
 
     Args:
@@ -80,13 +85,10 @@ class PID:
         self.u_max = check_positive("u_max", u_max)
         self.dt = check_positive("dt", dt)
         self.control_period = check_positive("control_period", control_period, allow_none=True)
-        self._integral = 0.0
-        self._t_last: float | None = None
+        self._integral: Any = 0.0  # int(e) dt of each plant, (N,) after the first step
         self.force_law: Any = THESIS_LAW  # the feed-forward's; reset(env) takes the env's
         self._estimator: Any = None
         if observer is not None:  # a rig's readings only: p, z and z' from the observer
-            from baselines.observer import StateEstimator
-
             self._estimator = StateEstimator(observer, plant)
 
     @property
@@ -99,7 +101,7 @@ class PID:
 
     def reset(self, env: Any = None) -> None:
         """Clear the integrator; with an env, adopt its plant kind, ``u_max`` and step."""
-        self._integral, self._t_last = 0.0, None
+        self._integral = 0.0
         if self._estimator is not None:
             self._estimator.reset(env, self.control_period)
         if env is None:
@@ -117,28 +119,35 @@ class PID:
         if getattr(env, "force_law", None) is not None:
             self.force_law = resolve_force_law(env.force_law)
 
-    def act(self, obs: np.ndarray, info: dict) -> np.ndarray:
+    def voltages(self, info: dict) -> Any:
+        """The clipped voltages of the plants of ``info``, V: (N,) for a batched env's, one value for
+        a single env's (``baselines.readings``); steps each plant's integrator."""
         kp, ki, kd, kpp = self.gains
-        zd, zd1 = float(info["ref"][0]), float(info["ref"][1])
+        zd, zd1 = reference(info)[:2]
         if self._estimator is None:
-            p, z, zdot = float(info["p"]), float(info["z"]), float(info["zdot"])
+            p, z, zdot = batch(info, "p"), batch(info, "z"), batch(info, "zdot")
         else:
-            p, z, zdot = (float(np.squeeze(v)) for v in self._estimator(info, self.params)[:3])
+            p, z, zdot = self._estimator(info, self.params)[:3]
+        integral = self._integral
+        if "t" in info:  # rows at an episode's first step (after an autoreset) start from zero
+            integral = np.where(batch(info, "t") == 0.0, 0.0, integral)
         e = z - zd
         edot = zdot - zd1
         p_ff = 0.0
         if self.feedforward:
             par = self.params
             f_load = PLANTS[self.plant].load_force(zd, par)
-            p_ff = float(equilibrium_pressure(zd, f_load, par, self.force_law))
-        p_cmd = p_ff + kp * e + ki * self._integral + kd * edot
+            p_ff = equilibrium_pressure(zd, f_load, par, self.force_law)
+        p_cmd = p_ff + kp * e + ki * integral + kd * edot
         u_raw = kpp * (p_cmd - p)
-        if not np.isfinite(u_raw):
+        if not np.all(np.isfinite(u_raw)):
+            i = int(np.argmin(np.isfinite(np.atleast_1d(u_raw))))
+            u_i, z_i, zd_i = (float(np.broadcast_to(v, np.shape(u_raw) or (1,))[i]) for v in (u_raw, z, zd))
             raise ValueError(
-                f"PID voltage {u_raw!r} at z = {z!r} m, z_d = {zd!r} m is not finite: its params "
+                f"PID voltage {u_i!r} at z = {z_i!r} m, z_d = {zd_i!r} m is not finite: its params "
                 "(geometry, load) do not fit the plant; pass params=... as the plant's (the scenario's)"
             )
-        u = min(max(u_raw, -self.u_max), self.u_max)
-        if u == u_raw or (u_raw > 0) != (e > 0):  # conditional integration (anti-windup)
-            self._integral += e * self.dt
-        return np.array([u], dtype=np.float32)
+        u = np.minimum(np.maximum(u_raw, -self.u_max), self.u_max)
+        grow = (u == u_raw) | ((u_raw > 0) != (e > 0))  # conditional integration (anti-windup)
+        self._integral = np.where(grow, integral + e * self.dt, integral)
+        return u
