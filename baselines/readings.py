@@ -74,22 +74,23 @@ class ParamsReader:
                              "(the plant's current parameters)")
         if isinstance(d, PMAParams):
             return d
-        values = {k: v for k, v in d.items() if not k.startswith("_")}  # no gymnasium masks
-        if self._params is None or not _same_values(values, self._dict):
+        if self._params is None or not _same_values(d, self._dict):
+            values = {k: v for k, v in d.items() if not k.startswith("_")}  # no gymnasium masks
             self._params = PMAParams(**{k: np.array(v, dtype=float) if np.ndim(v) else v
                                         for k, v in values.items()})
-            self._dict = values  # holds the arrays, so identity checks stay valid
+            self._dict = dict(d)  # holds the arrays, so identity checks stay valid
         return self._params
 
 
 def _same_values(new: dict, old: dict | None) -> bool:
     """Whether two parameter dicts hold the same values (floats, or arrays compared elementwise)."""
-    if old is None or new.keys() != old.keys():
+    if old is None:
         return False
     try:
         return bool(new == old)  # floats, or the very same arrays (identity)
     except ValueError:  # arrays of several values: compare them one by one
-        return all(new[k] is v or np.array_equal(new[k], v) for k, v in old.items())
+        return new.keys() == old.keys() and all(new[k] is v or np.array_equal(new[k], v)
+                                                for k, v in old.items())
 
 
 class VoltagePolicy:

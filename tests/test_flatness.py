@@ -252,3 +252,100 @@ def test_act_batch_on_the_vector_env_matches_single_envs():
     errs = np.array(errs)
     for i, name in enumerate(names):
         np.testing.assert_allclose(errs[:, i], run(name).error[: len(errs)], rtol=0, atol=1e-9)
+
+
+# ------------------------------------------------------------------ the parameters as the env holds them
+
+
+def _state_info(n: int) -> dict:
+    """A hand-made batched info of ``n`` length plants near 0.065 m, reference 0.06 m at rest."""
+    return {"p": np.linspace(1.6e5, 2.4e5, n), "z": np.linspace(0.062, 0.068, n),
+            "zdot": np.linspace(-2e-3, 2e-3, n), "zddot": np.linspace(0.1, -0.1, n),
+            "ref": np.tile([0.06, 0.0, 0.0, 0.0], (n, 1)), "t": np.full(n, 0.5)}
+
+
+@pytest.mark.parametrize("acceleration", ["measured", "model"])
+def test_oracle_reads_plant_params_columns_of_a_packed_table(acceleration):
+    """``info["plant_params"]`` as the batched env holds it (``fast.par_columns`` of a packed table,
+    one mass per plant) gives each plant the voltage of a PMAParams with that mass; it is read in
+    place of the ``params`` dict (a wrong dict beside it plays no part)."""
+    from pma_gym.model import fast
+
+    masses = [0.5, 1.0, 1.5]
+    table = fast.param_table(PMAParams(), 3, {"ms": np.array(masses)})
+    info = _state_info(3) | {"plant_params": fast.par_columns(table),
+                             "params": PMAParams(ms=9.0).as_dict()}
+    ctl = FlatnessController(plant="length", acceleration=acceleration)
+    u = ctl.act_batch(None, info)
+    assert u.shape == (3, 1) and u.dtype == np.float32
+    for i, ms in enumerate(masses):
+        one = {k: (tuple(v[i]) if k == "ref" else float(v[i])) for k, v in _state_info(3).items()}
+        alone = FlatnessController(plant="length", acceleration=acceleration)
+        assert alone.act(None, one | {"plant_params": PMAParams(ms=ms)})[0] == u[i, 0]
+        assert alone.act(None, one | {"params": PMAParams(ms=ms).as_dict()})[0] == u[i, 0]
+    heavy = FlatnessController(plant="length", acceleration=acceleration).act_batch(
+        None, _state_info(3) | {"params": PMAParams(ms=9.0).as_dict()})
+    assert not np.any(heavy == u)  # the dict alone is read when plant_params is absent
+
+
+def test_oracle_without_parameters_says_what_it_needs():
+    with pytest.raises(ValueError, match="plant_params"):
+        FlatnessController(plant="length").act(None, {k: float(v[0]) for k, v in _state_info(1).items()
+                                                       if k != "ref"} | {"ref": (0.06, 0, 0, 0)})
+
+
+def test_single_call_is_row_0_of_the_batch_call():
+    """The one-plant ``act`` of a single env's info equals ``act_batch`` on that info made a batch of one."""
+    env = PMALengthEnv(scenario="thesis-2")
+    obs, info = env.reset(seed=0)
+    ctl = FlatnessController(plant="length", acceleration="model")
+    ctl.reset(env)
+    for _ in range(50):
+        as_batch = {k: np.array([v]) for k, v in info.items() if isinstance(v, float)}
+        as_batch |= {"ref": np.array([info["ref"]]), "plant_params": env.unwrapped.params}
+        a = ctl.act(obs, info)
+        assert a.shape == (1,) and a[0] == ctl.act_batch(obs[None], as_batch)[0, 0]
+        obs, _, _, _, info = env.step(a)
+
+
+def test_pid_act_batch_on_the_vector_env_matches_single_envs():
+    """One PID drives N plants of the batched env, one integrator per plant: each plant's
+    voltages equal those of its own PID on the single env."""
+    from baselines import PID
+    from pma_gym.envs.vector import PMAJointVectorEnv
+
+    names = ["thesis-6", "thesis-8"]
+    env = PMAJointVectorEnv(num_envs=len(names), scenario=names)
+    ctl = PID()
+    ctl.reset(env)
+    obs, info = env.reset(seed=0)
+    us = []
+    for _ in range(1500):
+        action = ctl.act_batch(obs, info)
+        assert action.shape == (2, 1) and action.dtype == np.float32
+        us.append(action[:, 0])
+        obs, _, _, _, info = env.step(action)
+    for i, name in enumerate(names):
+        single = PMAJointEnv(scenario=name)
+        one = PID()
+        o, inf = single.reset(seed=0)
+        one.reset(single)
+        for k in range(len(us)):
+            a = one.act(o, inf)
+            np.testing.assert_allclose(a[0], us[k][i], rtol=0, atol=1e-5)
+            o, _, _, _, inf = single.step(a)
+
+
+def test_pid_row_at_an_episode_start_clears_its_integrator():
+    """A row whose info["t"] is 0 (an autoreset plant) starts with no integral; the others keep theirs."""
+    from baselines import PID
+
+    info = {"p": np.full(2, 2.0e5), "z": np.full(2, 0.07), "zdot": np.zeros(2),
+            "ref": np.tile([0.065, 0.0, 0.0, 0.0], (2, 1)), "t": np.array([0.1, 0.1])}
+    pid = PID(plant="length", gains=(0.0, 1e8, 0.0, 1e-4), feedforward=False, u_max=1e9, dt=1e-3)
+    first = pid.act_batch(None, info)[:, 0]
+    again = pid.act_batch(None, info | {"t": np.array([0.101, 0.0])})[:, 0]
+    # u = Kp_p (Ki int(e) - p) with e = 5e-3 m: the integral after one step is e*dt
+    assert first == pytest.approx(1e-4 * (0.0 - 2.0e5))
+    assert again[0] == pytest.approx(1e-4 * (1e8 * 5e-3 * 1e-3 - 2.0e5), rel=1e-12)
+    assert again[1] == pytest.approx(first[1])
