@@ -130,7 +130,7 @@ class PID(VoltagePolicy):
             p, z, zdot = self._estimator(info, self.params)[:3]
         integral = self._integral
         if "t" in info:  # rows at an episode's first step (after an autoreset) start from zero
-            integral = np.where(batch(info, "t") == 0.0, 0.0, integral)
+            integral = integral * (batch(info, "t") != 0.0)
         e = z - zd
         edot = zdot - zd1
         p_ff = 0.0
@@ -140,7 +140,7 @@ class PID(VoltagePolicy):
             p_ff = equilibrium_pressure(zd, f_load, par, self.force_law)
         p_cmd = p_ff + kp * e + ki * integral + kd * edot
         u_raw = kpp * (p_cmd - p)
-        if not np.all(np.isfinite(u_raw)):
+        if not np.isfinite(u_raw).all():
             i = int(np.argmin(np.isfinite(np.atleast_1d(u_raw))))
             u_i, z_i, zd_i = (float(np.broadcast_to(v, np.shape(u_raw) or (1,))[i]) for v in (u_raw, z, zd))
             raise ValueError(
@@ -149,5 +149,5 @@ class PID(VoltagePolicy):
             )
         u = np.minimum(np.maximum(u_raw, -self.u_max), self.u_max)
         grow = (u == u_raw) | ((u_raw > 0) != (e > 0))  # conditional integration (anti-windup)
-        self._integral = np.where(grow, integral + e * self.dt, integral)
+        self._integral = integral + e * self.dt * grow  # grow is 0 or 1: adding 0 leaves it exact
         return u

@@ -3,8 +3,9 @@
 One computation serves both envs: the controllers' voltages are array functions of any batch
 shape, so a batched env's ``(N,)`` arrays and a single env's floats (its batch of one, broadcast
 as scalars) go through the same code; ``batch`` and ``reference`` read either. The floats are
-passed on as floats rather than made ``(1,)`` arrays: numpy's per-call overhead on tiny arrays
-would make the one-plant call several times slower, for the same numbers.
+passed on as floats rather than made ``(1,)`` arrays: each numpy call on a tiny array costs more
+than the arithmetic, and the one-plant call (the reproduction's runs) would slow down for the
+same numbers.
 
 The parameters are read as the env holds them, ``info["plant_params"]``: the ``PMAParams`` acting
 now (single env) or an object whose attributes are the ``(N,)`` parameter arrays (batched env,
