@@ -89,9 +89,9 @@ def _same_values(new: dict, old: dict | None) -> bool:
         return False
     try:
         return bool(new == old)  # floats, or the very same arrays (identity)
-    except ValueError:  # arrays of several values: compare them one by one
+    except ValueError:  # new arrays of several values: compare the parameters (not the masks)
         return new.keys() == old.keys() and all(new[k] is v or np.array_equal(new[k], v)
-                                                for k, v in old.items())
+                                                for k, v in old.items() if not k.startswith("_"))
 
 
 class VoltagePolicy:
