@@ -36,7 +36,7 @@ from pma_gym.model.muscle import (
 )
 from pma_gym.model.valve import physical_valve_voltage, thesis_flow_function
 from pma_gym.params import PMAParams
-from pma_gym.plants import PLANTS, plant_of_load
+from pma_gym.plants import PLANTS, PlantKind, plant_of_load
 from pma_gym.validation import check_choice, check_positive
 
 KNOWLEDGE = ("oracle", "nominal")
@@ -78,7 +78,7 @@ def outer_loop(z: Any, zdot: Any, zddot: Any, ref: Sequence[Any], gains: Sequenc
 
 
 def required_mass_flow(
-    nu: Any, p: Any, z: Any, zdot: Any, zddot: Any, params: PMAParams, load: str = "vertical",
+    nu: Any, p: Any, z: Any, zdot: Any, zddot: Any, params: PMAParams, load: str | PlantKind = "vertical",
     force_law: str | ForceLaw = "thesis",
 ) -> Any:
     """Mass flow that makes z''' = nu (thesis 5.35-5.38 solved for mdot = psi1*U), kg/s.
@@ -152,7 +152,7 @@ def flatness_voltage(
     ref: Sequence[Any],
     params: PMAParams,
     gains: Sequence[float] = (15625.0, 1875.0, 75.0),
-    load: str = "vertical",
+    load: str | PlantKind = "vertical",
     valve: str = "thesis",
     u_max: float = np.inf,
     force_law: str | ForceLaw = "thesis",
@@ -164,7 +164,7 @@ def flatness_voltage(
         ref: (yd, yd', yd'', yd''') in length units (for the joint, mapped from the angle).
         params: the parameters the controller believes (fields may be arrays of the batch shape).
         gains: (K0, K1, K2) of the outer loop (``gains_from_poles``).
-        load: ``"vertical"`` or ``"joint"`` (adds dFext/dt, 5.40).
+        load: ``"vertical"`` or ``"joint"`` (adds dFext/dt, 5.40), or a plant kind (its load).
         valve: which valve map to invert (``"thesis"`` or ``"physical"``, ``VALVE_INVERSES``).
         u_max: saturation of the result; never NaN, also where the valve gain vanishes.
         force_law: the muscle force law of the plant (``"thesis"``, ``"physical"`` or a
@@ -240,8 +240,9 @@ class FlatnessController(VoltagePolicy):
         self._read_params = ParamsReader()
 
     @property
-    def load(self) -> str:
-        return PLANTS[self.plant].load
+    def load(self) -> PlantKind:
+        """The plant kind whose load the controller inverts (its load force and its rate)."""
+        return PLANTS[self.plant]
 
     def reset(self, env: Any = None) -> None:
         """Start an episode; with an env, adopt its plant kind, ``u_max`` and valve."""

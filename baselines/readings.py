@@ -19,10 +19,10 @@ from typing import Any
 
 import numpy as np
 
-from pma_gym.model.load import LOADS
 from pma_gym.model.muscle import ForceLaw, resolve_force_law
 from pma_gym.model.plant import net_force, slip_acceleration
 from pma_gym.params import PMAParams
+from pma_gym.plants import PlantKind, plant_of_load
 
 #: the info entries an observer-based controller reads: measured pressure [Pa] and output [m or rad]
 MEASURED_KEYS = ("p_meas", "y_meas")
@@ -43,7 +43,7 @@ def reference(info: dict) -> tuple[Any, Any, Any, Any]:
     return tuple(np.asarray(ref, dtype=float).T)
 
 
-def model_acceleration(p: Any, z: Any, zdot: Any, params: PMAParams, load: str = "vertical",
+def model_acceleration(p: Any, z: Any, zdot: Any, params: PMAParams, load: str | PlantKind = "vertical",
                        force_law: str | ForceLaw = "thesis") -> Any:
     """z'' reconstructed from the slip model (F_net - C*z')/ms (thesis 4.27), m/s^2.
 
@@ -51,7 +51,8 @@ def model_acceleration(p: Any, z: Any, zdot: Any, params: PMAParams, load: str =
     lock in stick with a standing error.
     """
     f_muscle = resolve_force_law(force_law).force(p, z, params)
-    return slip_acceleration(net_force(LOADS[load](z, params), f_muscle, z, params), zdot, params)
+    f_load = plant_of_load(load).load_force(z, params)
+    return slip_acceleration(net_force(f_load, f_muscle, z, params), zdot, params)
 
 
 class ParamsReader:

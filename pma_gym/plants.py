@@ -148,8 +148,11 @@ def plant_kind(name: str) -> PlantKind:
     return PLANTS[name]
 
 
-def plant_of_load(load: str) -> PlantKind:
-    """The row of ``PLANTS`` whose load model is ``load``, or a ValueError naming the valid loads."""
+def plant_of_load(load: str | PlantKind) -> PlantKind:
+    """The row of ``PLANTS`` whose load model is ``load``, or a ValueError naming the valid loads; a
+    ``PlantKind`` stands for itself (a kind made outside the table brings its own load)."""
+    if isinstance(load, PlantKind):
+        return load
     if not isinstance(load, str) or load not in _BY_LOAD:
         raise ValueError(f"load = {load!r}; valid loads are {sorted(_BY_LOAD)}")
     return _BY_LOAD[load]

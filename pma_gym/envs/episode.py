@@ -101,8 +101,13 @@ class EnvSettings:
     def scenario_source(self, scenario: Any) -> Scenario | ScenarioSampler:
         """A scenario name, object or sampler for this plant kind (``None``: the kind's default
         for the force law)."""
-        default = DEFAULT_SCENARIOS.get(self.law.name, DEFAULT_SCENARIOS["physical"])[self.plant]
-        return get_scenario(scenario or default, self.plant)
+        if scenario is None:
+            defaults = DEFAULT_SCENARIOS.get(self.law.name, DEFAULT_SCENARIOS["physical"])
+            if self.plant not in defaults:
+                raise ValueError(f"the {self.plant!r} plant has no default scenario; pass scenario= (a name "
+                                 "or a Scenario for this plant)")
+            scenario = defaults[self.plant]
+        return get_scenario(scenario, self.plant)
 
 
 @dataclass
