@@ -110,3 +110,12 @@ def test_valve_both_writes_the_side_by_side_table(tmp_path):
     row = next(line for line in report.splitlines() if line.startswith("| thesis-6 |") and " / " in line)
     assert row.count(" / ") == 4 and row.endswith("| full 9 s |")
     assert (tmp_path / "physical" / "report.md").exists() and (tmp_path / "physical" / "exp_6.png").exists()
+
+
+def test_an_experiment_alone_runs_the_runs_its_claims_compare(tmp_path):
+    """The F_thr claim of experiment 15 compares experiments 14, 12 and 15: --only 15 runs all three."""
+    from pma_gym.apps.cli import main
+
+    assert main(["reproduce", "--only", "15", "--out", str(tmp_path), "--quiet", "--dpi", "50"]) == 0
+    report = (tmp_path / "report.md").read_text()
+    assert "F_thr 0.15 / 0.5 / 1.0 N" in report

@@ -36,9 +36,10 @@ class Experiment:
 
 def _experiments() -> list[Experiment]:
     out = [Experiment(1, "5.2", ("thesis-1-0.5kg", "thesis-1-1.0kg", "thesis-1-1.5kg"))]
+    # the F_thr claim of 14 and 15 compares 14, 12 and 15
     needs = {3: ("thesis-2",), 4: ("thesis-2",), 8: ("nominal-8",), 9: ("nominal-8",),
-             10: ("nominal-10",), 11: ("nominal-8",), 13: ("thesis-12",), 14: ("thesis-12",),
-             15: ("thesis-12",)}
+             10: ("nominal-10",), 11: ("nominal-8",), 13: ("thesis-12",),
+             14: ("thesis-12", "thesis-15"), 15: ("thesis-14", "thesis-12")}
     for n in range(2, 16):
         scen = THESIS_SCENARIOS[f"thesis-{n}"]
         fig = scen.description.split()[1] if scen.description.startswith("Fig.") else ""
