@@ -132,7 +132,7 @@ class PMAEnv(gym.Env):
         self._ref_chunk = (-1, [])
         self._k, self._u, self._reason = 0, 0.0, None
         self.state = ep.state
-        self._rig.reset(1)
+        self._rig.reset(1, None, [self.np_random])
         obs, info = self._advance(0.0, at_reset=True)
         if self.render_mode == "human":
             self.render()
@@ -178,6 +178,8 @@ class PMAEnv(gym.Env):
         info = step_info(self.kind, t, p, z, zdot, zddot, y, error, ref[1], ref[0],
                          dict(self._params_info[1]), self.params, bool(stuck), u, self.friction,
                          self.scenario.name, None if rig.ideal_valve else u_plant, readings)
+        if rig.drawn:  # the figures of the rig drawn for this episode
+            info["rig"] = {k: v[0].item() for k, v in rig.figures(slice(0, 1)).items()}
         if self._reason is not None:
             info["termination_reason"] = self._reason
         return obs, info

@@ -10,8 +10,9 @@ from typing import Any
 import numpy as np
 
 from pma_gym.envs import rules
-from pma_gym.model.actuator import Actuator, get_actuator
-from pma_gym.model.sensors import Sensors, get_sensors
+from pma_gym.model.actuator import Actuator
+from pma_gym.model.rig_randomization import DrawnSensors, DrawnValve, sensor_part, valve_part
+from pma_gym.model.sensors import Sensors
 
 #: the observation entries that need a velocity sensor
 _RATE_ENTRIES = ("output_rate",)
@@ -21,15 +22,18 @@ class Rig:
     """Valve dynamics and sensors of N plants (each env owns one: they keep state).
 
     Args:
-        sensors: ``"ideal"`` (default), ``"realistic"`` or a ``Sensors``.
-        valve_dynamics: ``"ideal"`` (default), ``"realistic"`` or an ``Actuator`` with the env's dt.
+        sensors: ``"ideal"`` (default), ``"realistic"``, a ``Sensors``, or ``"randomized"`` or a
+            ``RigRandomization`` (a realistic set drawn per episode).
+        valve_dynamics: ``"ideal"`` (default), ``"realistic"``, an ``Actuator`` with the env's dt,
+            or ``"randomized"`` or a ``RigRandomization``.
         plant: the plant kind (the realistic sensor set depends on it).
         dt: the env's control step, s.
     """
 
     def __init__(self, sensors: Any, valve_dynamics: Any, plant: str, dt: float) -> None:
-        self.sensors: Sensors = get_sensors(sensors, plant).fresh()
-        self.valve: Actuator = get_actuator(valve_dynamics, dt).fresh()
+        self.sensors: Sensors | DrawnSensors = sensor_part(sensors, plant)
+        self.valve: Actuator | DrawnValve = valve_part(valve_dynamics, dt)
+        self.drawn = tuple(part for part in (self.sensors, self.valve) if hasattr(part, "draw"))
         if abs(self.valve.dt - dt) > 1e-15 * dt:
             raise ValueError(
                 f"valve_dynamics has dt = {self.valve.dt!r} s; it must be the env's dt = {dt!r} s")
@@ -40,9 +44,17 @@ class Rig:
         self.columns = np.array(keep)
         self.obs_names = tuple(rules.OBS_NAMES[i] for i in keep)
 
-    def reset(self, n: int, mask: Any = None) -> None:
-        """Valves of the plants reset (``mask``; all when None) start at rest at 0 V."""
+    def reset(self, n: int, mask: Any = None, rngs: Any = None) -> None:
+        """Valves of the plants reset (``mask``; all when None) start at rest at 0 V; drawn parts
+        draw those plants' figures, plant i from ``rngs[i]``."""
+        rows = np.arange(n) if mask is None else np.flatnonzero(mask)
+        for part in self.drawn:
+            part.draw(n, rows, rngs)
         self.valve.reset(n, 0.0, mask)
+
+    def figures(self, ix: Any) -> dict[str, np.ndarray]:
+        """``info["rig"]``: the drawn figures of the plants ``ix`` (copies; empty where nothing is drawn)."""
+        return {k: v[ix].copy() for part in self.drawn for k, v in part.figures.items()}
 
     def valve_voltage(self, u: np.ndarray) -> np.ndarray:
         """The voltage that acts on the plant during this step for the commands ``u``, V."""
@@ -67,7 +79,8 @@ class Rig:
         full_p, full_y = np.zeros(n), np.zeros(n)
         full_p[ix], full_y[ix] = p, y
         self.sensors.reset(n, (full_p, full_y), None if mask.all() else mask)
-        return self._observation(*self.sensors.read(p, y, rng), ref, u, scale, u_max)
+        rows = (ix,) if isinstance(self.sensors, DrawnSensors) else ()
+        return self._observation(*self.sensors.read(p, y, rng, *rows), ref, u, scale, u_max)
 
     def _observation(self, p_m: Any, y_m: Any, ref: np.ndarray, u: np.ndarray, scale: tuple,
                      u_max: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

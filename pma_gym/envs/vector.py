@@ -280,6 +280,8 @@ class PMAVectorEnv(VectorEnv):
         info = step_info(self.kind, t, p.copy(), z.copy(), zdot.copy(), zddot, y, error, ref_len, ref_out,
                          *self._par.info(ix, true), stuck, u.copy(), *self._names_dict(ix),
                          None if self._rig.ideal_valve else u_plant.copy(), readings)
+        if self._rig.drawn:  # the figures of the rigs drawn for these episodes
+            info["rig"] = {**(fig := self._rig.figures(ix)), **{"_" + k: true for k in fig}}
         for key in list(info):
             info["_" + key] = true
         ended = code != 0
@@ -310,7 +312,7 @@ class PMAVectorEnv(VectorEnv):
             raise ValueError("options['reset_mask'] needs a full reset first")
         ix = np.flatnonzero(mask)
         self._reset_rows(ix, seeds, options)
-        self._rig.reset(n, None if len(ix) == n else mask)
+        self._rig.reset(n, None if len(ix) == n else mask, self._rngs)
         self._started = True
         self._autoreset[ix] = False
         obs, info = self._observe_reset(ix)
@@ -337,7 +339,7 @@ class PMAVectorEnv(VectorEnv):
         if resetting.any():
             self._reset_rows(np.flatnonzero(resetting), None, {})
             u = np.where(resetting, 0.0, u)
-            self._rig.reset(n, resetting)
+            self._rig.reset(n, resetting, self._rngs)
         u_plant = self._rig.valve_voltage(u)
         u_prev = self._u
         self._u = u
@@ -363,7 +365,7 @@ class PMAVectorEnv(VectorEnv):
                 final_obs[i] = obs[i].copy()
             final_info = scatter_info(take_info(info, dix), dix, n)
             self._reset_rows(dix, None, {})
-            self._rig.reset(n, done)
+            self._rig.reset(n, done, self._rngs)
             robs, rinfo = self._observe_reset(dix)
             obs[dix] = robs
             info = merge_info(info, rinfo, dix, n)

@@ -56,6 +56,12 @@ def lag_mean_weight(bandwidth: float, dt: float) -> float:
     return -math.expm1(-wdt) / wdt
 
 
+def lag_step(u: Any, x: Any, a: Any, w: Any) -> tuple[Any, Any]:
+    """(the step's mean spool position, the position at its end) for the held command u from x,
+    with ``lag_factor`` a and ``lag_mean_weight`` w (numbers or one per plant)."""
+    return u + (x - u) * w, u + (x - u) * a
+
+
 def deadband(u: Any, width: float) -> Any:
     """U = sign(u) * max(|u| - width, 0): no flow inside +-width, continuous outside, V."""
     return np.sign(u) * np.maximum(np.abs(u) - width, 0.0)
@@ -169,9 +175,7 @@ class Actuator:
         if math.isinf(self.bandwidth):
             mean = u
         else:
-            x = st["x"]
-            mean = u + (x - u) * st["w"]
-            st["x"] = u + (x - u) * st["a"]
+            mean, st["x"] = lag_step(u, st["x"], st["a"], st["w"])
         return deadband(mean, self.deadband) if self.deadband else mean
 
 

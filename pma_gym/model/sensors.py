@@ -170,20 +170,28 @@ class Sensors:
         does after its buffer; also the first reading of plants just reset)."""
         if self.is_ideal:
             return p, y
-        p = np.asarray(p, dtype=float)
-        y = np.asarray(y, dtype=float)
-        if self.pressure_noise or self.length_noise:
-            if isinstance(rng, np.random.Generator):
-                noise = rng.standard_normal((2,) + p.shape)
-            else:
-                if len(rng) != p.size:
-                    raise ValueError(f"Sensors.measure: {len(rng)} generators for {p.size} plants")
-                noise = np.stack([g.standard_normal(2) for g in rng], axis=1).reshape((2,) + p.shape)
-            p = p + self.pressure_noise * noise[0]
-            y = y + self.length_noise * noise[1]
-        p = quantize(p + self.pressure_offset, self.pressure_resolution)
-        y = quantize(y, self.length_resolution)
-        return p, y
+        noisy = bool(self.pressure_noise or self.length_noise)
+        return reading(p, y, rng if noisy else None, self.pressure_noise, self.length_noise,
+                       self.pressure_offset, self.pressure_resolution, self.length_resolution)
+
+
+def reading(p: Any, y: Any, rng: Generators | None, pressure_noise: Any, length_noise: Any, offset: Any,
+            pressure_resolution: float, length_resolution: float) -> tuple[np.ndarray, np.ndarray]:
+    """(p_meas, y_meas) of the true (p, y) of N plants, undelayed (the module docstring's rule);
+    the figures are numbers or (N,) arrays, one per plant. ``rng`` None: no noise and no draws;
+    else a (2, N) block of standard normals as ``Sensors.measure`` describes."""
+    p = np.asarray(p, dtype=float)
+    y = np.asarray(y, dtype=float)
+    if rng is not None:
+        if isinstance(rng, np.random.Generator):
+            noise = rng.standard_normal((2,) + p.shape)
+        else:
+            if len(rng) != p.size:
+                raise ValueError(f"Sensors.measure: {len(rng)} generators for {p.size} plants")
+            noise = np.stack([g.standard_normal(2) for g in rng], axis=1).reshape((2,) + p.shape)
+        p = p + pressure_noise * noise[0]
+        y = y + length_noise * noise[1]
+    return quantize(p + offset, pressure_resolution), quantize(y, length_resolution)
 
 
 SENSOR_SETS = {"ideal": Sensors.ideal, "realistic": Sensors.realistic}
