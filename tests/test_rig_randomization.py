@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -12,6 +13,7 @@ from pma_gym.envs.vector import PMAVectorEnv
 from pma_gym.model.actuator import Actuator
 from pma_gym.model.rig_randomization import RigRandomization
 from pma_gym.model.sensors import Sensors
+from pma_gym.scenarios import get_scenario
 
 #: the realistic rig's figures as its docstrings derive them (data sheet values)
 P_NOISE, LENGTH_NOISE, P_OFFSET = 3000.0, 0.1 / 4096 / 2, 15e3
@@ -125,3 +127,35 @@ def test_unknown_names_list_randomized() -> None:
     for kw in ({"sensors": "random"}, {"valve_dynamics": "random"}):
         with pytest.raises(ValueError, match=r"'random'.*'randomized'.*RigRandomization"):
             PMALengthEnv(**kw)
+
+
+def test_a_partial_reset_draws_only_the_rows_reset_from_their_generators() -> None:
+    """Row 1 reset alone draws its next rig as the single env's next reset does; rows 0 and 2 keep theirs."""
+    kw = {"sensors": "randomized", "valve_dynamics": "randomized"}
+    venv = PMAVectorEnv(num_envs=3, plant="length", **kw)
+    first = venv.reset(seed=10)[1]["rig"]
+    _, info = venv.reset(options={"reset_mask": np.array([False, True, False])})
+    single = PMALengthEnv(**kw)
+    single.reset(seed=11)
+    assert info["rig"]["lag_hz"][1] == single.reset()[1]["rig"]["lag_hz"] != first["lag_hz"][1]
+    assert info["rig"]["_lag_hz"].tolist() == [False, True, False]
+    rig = venv.step(np.zeros((3, 1)))[-1]["rig"]
+    np.testing.assert_array_equal(rig["lag_hz"][[0, 2]], first["lag_hz"][[0, 2]])
+
+
+def test_an_autoreset_draws_the_next_rig_as_the_single_env_reset() -> None:
+    """An episode of 20 steps: the batched env's autoreset gives each row the rig and the
+    observations of the single env's next reset."""
+    short = dataclasses.replace(get_scenario("thesis-2", "length"), duration=0.02, schedule=())
+    kw = {"sensors": "randomized", "valve_dynamics": "randomized", "scenario": short}
+    venv = PMAVectorEnv(num_envs=2, plant="length", **kw)
+    venv.reset(seed=20)
+    for _ in range(21):  # the 21st step is the reset one (autoreset on the next step)
+        obs, _, _, _, info = venv.step(np.zeros((2, 1)))
+    single = PMALengthEnv(**kw)
+    single.reset(seed=21)
+    for _ in range(20):
+        single.step(np.zeros(1, dtype=np.float32))
+    sobs, sinfo = single.reset()
+    np.testing.assert_array_equal(obs[1], sobs)
+    assert info["rig"]["lag_hz"][1] == sinfo["rig"]["lag_hz"]
