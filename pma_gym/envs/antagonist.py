@@ -85,7 +85,7 @@ class PMAAntagonistVectorEnv(VectorEnv):
         autoreset_mode: ``"next_step"`` only (as ``SyncVectorEnv``'s default): an env that ended
             resets on the next step, which returns its reset observation, reward 0 and no end.
         **kwargs: the single env's plant and reward arguments (valve, force_law, friction, dt,
-            substeps, u_max, params, joint, weights, scales, termination_penalty).
+            substeps, u_max, params, joint, weights, scales, termination_penalty, backend).
 
     ``reset(seed=s)`` seeds env i with ``s + i``, so env i reproduces a single env reset with seed
     ``s + i``; ``options`` as the single env's, where ``scenario`` and ``state`` may also be lists
@@ -244,8 +244,9 @@ class PMAAntagonistEnv(gym.Env):
     ``force_law``: ``"physical"`` only (the thesis law is refused: the pair has negative stiffness
     with it); ``friction``: None (the run's own law), ``"viscous"`` or ``"karnopp"`` (J9); ``dt``,
     ``substeps``, ``u_max``; ``params`` (``PMAParams``), ``joint`` (``AntagonistParams``);
-    ``weights`` = (w_e, w_c, w_u), ``scales`` = (s_theta, s_sigma), ``termination_penalty``.
-    ``reset(options={"scenario": ..., "state": ...})``.
+    ``weights`` = (w_e, w_c, w_u), ``scales`` = (s_theta, s_sigma), ``termination_penalty``;
+    ``backend``: ``"auto"`` (default: numba where installed), ``"numba"`` or ``"numpy"`` for the
+    integrator step (the same numbers to rounding). ``reset(options={"scenario": ..., "state": ...})``.
 
     ``info``: t, theta, omega, p1, p2, theta_dd (the plant's angular acceleration, zero in stick),
     theta_ref (theta_d and three derivatives), sigma_ref (sigma_d, sigma_d'), u, slack (both

@@ -21,9 +21,11 @@ from typing import Any
 import numpy as np
 
 from pma_gym.antagonist_runs import JOINT_FIELDS, PARAM_FIELDS, Run, plant_parameters
+from pma_gym.envs.backend import select_backend
 from pma_gym.envs.rules import OBS_BOUND, P_CENTRE, P_SPAN
 from pma_gym.envs.vector_reference import BatchedReference
 from pma_gym.model import antagonist as ant
+from pma_gym.model import fast_antagonist
 from pma_gym.model.valve import VALVES
 from pma_gym.params import PMAParams
 from pma_gym.scenarios.antagonist import ANTAGONIST_RUNS, sample_run
@@ -90,14 +92,20 @@ class AntagonistEngine:
             run's own settings and steps.
         weights: (w_e, w_c, w_u) of the reward; scales: (s_theta [rad], s_sigma [Pa]).
         termination_penalty: subtracted from the reward of a step that ends the episode early.
+        backend: ``"auto"``, ``"numba"`` or ``"numpy"`` for the integrator step, chosen by
+            ``select_backend`` (the rest of the step is numpy on both).
     """
 
     def __init__(self, n: int, valve: str = "physical", force_law: str = "physical",
                  friction: str | None = None, dt: float = 1e-3, substeps: int = 1, u_max: float = 5.0,
                  params: PMAParams | None = None,
                  joint: ant.AntagonistParams | None = None, weights: tuple = (1.0, 0.1, 0.01),
-                 scales: tuple = (0.01, 2e4), termination_penalty: float = 100.0) -> None:
+                 scales: tuple = (0.01, 2e4), termination_penalty: float = 100.0,
+                 backend: str = "auto") -> None:
         check_settings(valve, force_law, friction)
+        self.backend = select_backend(backend, valve, "rk4", force_law)
+        self._kernels = fast_antagonist.make_kernels(valve) if self.backend == "numba" else None
+        self._tables: tuple[np.ndarray, np.ndarray] | None = None  # the packed parameters (numba)
         self.n, self.valve, self.force_law, self.friction = int(n), valve, force_law, friction
         self.dt, self.substeps = check_positive("dt", dt), check_positive("substeps", substeps, integer=True)
         self.u_max = check_positive("u_max", u_max)
@@ -181,6 +189,8 @@ class AntagonistEngine:
         self.params = self.base_params.with_changes(**par) if par else self.base_params
         self.joint = self.base_joint.with_changes(**jnt) if jnt else self.base_joint
         self.law = self.friction or ("karnopp" if "karnopp" in laws else "viscous")
+        if self._kernels is not None:
+            self._tables = fast_antagonist.param_tables(self.params, self.joint, self.n)
         for i in ix:
             later = [w for w in _change_times(self.runs[i]) if not t[i] >= w - 1e-12]
             self.next_change[i] = later[0] if later else math.inf
@@ -195,8 +205,7 @@ class AntagonistEngine:
     def step(self, u: np.ndarray, active: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Advance the plants ``active`` by one control step under voltages ``u`` (N, 2), already
         clipped; returns (reward, code) of every plant, code 0 or 1 + index into ``REASONS``."""
-        new = ant.step(self.theta, self.omega, self.p1, self.p2, u[:, 0], u[:, 1], self.params, self.joint,
-                       self.valve, self.law, self.dt, self.substeps)
+        new = self._transition(u)
         code = self.outcome(*new)  # judged with the parameters that acted in the step
         for old, x in zip((self.theta, self.omega, self.p1, self.p2), new, strict=True):
             old[active] = np.broadcast_to(x, (self.n,))[active]
@@ -210,6 +219,16 @@ class AntagonistEngine:
         cost = w_e * e_th**2 + w_c * e_sg**2 + w_u * np.sum((u / self.u_max) ** 2, axis=1)
         reward = -np.where(code > 0, 0.0, np.nan_to_num(cost)) - self.termination_penalty * (code > 0)
         return np.where(active, reward, 0.0), np.where(active, code, 0)
+
+    def _transition(self, u: np.ndarray) -> tuple[Any, Any, Any, Any]:
+        """The state after one control step of every plant (``antagonist.step``, or its kernel)."""
+        if self._kernels is None:
+            return ant.step(self.theta, self.omega, self.p1, self.p2, u[:, 0], u[:, 1], self.params,
+                            self.joint, self.valve, self.law, self.dt, self.substeps)
+        new = self.theta.copy(), self.omega.copy(), self.p1.copy(), self.p2.copy()
+        self._kernels.step_batch(*new, np.ascontiguousarray(u, dtype=float), *self._tables, self.dt,
+                                 self.substeps, self.law == "karnopp")
+        return new
 
     def outcome(self, theta: Any, omega: Any, p1: Any, p2: Any) -> np.ndarray:
         """0 inside, else 1 + the index of the reason in ``REASONS``: a non-finite state first,

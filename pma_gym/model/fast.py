@@ -37,6 +37,7 @@ from typing import Any
 import numpy as np
 
 from pma_gym import params as _params
+from pma_gym.model import antagonist as _antagonist
 from pma_gym.model import friction as _friction
 from pma_gym.model import integrators as _integrators
 from pma_gym.model import load as _load
@@ -103,12 +104,15 @@ def update_columns(table: np.ndarray, ix: np.ndarray, changes: dict[str, Any]) -
         table[_ROW[name], ix] = values
 
 
-def _model_functions() -> dict[str, Callable]:
-    mods = (_valve, _muscle, _load, _friction, _plant)
+_MODEL_MODULES = (_valve, _muscle, _load, _friction, _plant, _antagonist)
+
+
+def _model_functions() -> set[Callable]:
+    """The model's functions (by identity: the antagonistic joint reuses some names)."""
     return {
-        name: obj
-        for m in mods
-        for name, obj in vars(m).items()
+        obj
+        for m in _MODEL_MODULES
+        for obj in vars(m).values()
         if isinstance(obj, types.FunctionType) and obj.__module__ == m.__name__
     }
 
@@ -166,8 +170,7 @@ if HAVE_NUMBA:
         written in (with their names). numba's disk cache keys a compiled function by its own file
         only, so code it inlines from another file is hashed into its cache key here."""
         h = hashlib.sha1()
-        for mod in (_valve, _muscle, _load, _friction, _plant, _integrators, _params, fast_math,
-                    sys.modules[__name__]):
+        for mod in (*_MODEL_MODULES, _integrators, _params, fast_math, sys.modules[__name__]):
             with open(mod.__file__, "rb") as fh:
                 h.update(fh.read())
         for fn in fns:
@@ -239,7 +242,7 @@ if HAVE_NUMBA:
         glb["np"] = _np_scalar
         for name in fn.__code__.co_names:
             dep = glb.get(name)
-            if isinstance(dep, types.FunctionType) and models.get(name) is dep:
+            if isinstance(dep, types.FunctionType) and dep in models:
                 glb[name] = jit_model(dep)
         _COMPILED[fn] = _clone(fn, glb, "", inline=True)
         return _COMPILED[fn]
