@@ -2,7 +2,7 @@
 
 ``make_kernels(valve)`` builds ``step_batch``, the step of N joints in place, as a closure over
 ``fast.jit_model``'s compiled versions of ``antagonist.state_derivative``, ``antagonist.net_torque``,
-``friction.below_thresholds`` and the valve: the loop body mirrors ``antagonist.step`` with
+``friction.below_thresholds`` and the valve: each sub-step mirrors ``antagonist.step`` with
 ``rk4_step`` operation for operation (the Karnopp mode decided at the start of each sub-step and
 held through it), so nothing of the physics is written twice. Parameters come as two tables,
 ``(fast.N_PAR, N)`` of the muscles' ``PMAParams`` and ``(N_JOINT, N)`` of the pair's
@@ -71,32 +71,33 @@ if fast.HAVE_NUMBA:
             return derivative_(th, om, q1, q2, flow(u1, q1, par), flow(u2, q2, par), par, jnt, s)
 
         @inline
-        def step_one(th, om, p1, p2, u1, u2, par, jnt, dt, substeps, karnopp):
-            """antagonist.step of one joint: ``substeps`` RK4 steps of dt/substeps."""
-            h = dt / substeps
-            for _ in range(substeps):
-                s = karnopp and below(om, net_torque(th, p1, p2, par, jnt), jnt.omega_thr, jnt.tau_thr)
-                om = 0.0 if s else om
-                k1 = derivative(th, om, p1, p2, u1, u2, par, jnt, s)
-                k2 = derivative(th + 0.5 * h * k1[0], om + 0.5 * h * k1[1], p1 + 0.5 * h * k1[2],
-                                p2 + 0.5 * h * k1[3], u1, u2, par, jnt, s)
-                k3 = derivative(th + 0.5 * h * k2[0], om + 0.5 * h * k2[1], p1 + 0.5 * h * k2[2],
-                                p2 + 0.5 * h * k2[3], u1, u2, par, jnt, s)
-                k4 = derivative(th + h * k3[0], om + h * k3[1], p1 + h * k3[2], p2 + h * k3[3], u1, u2,
-                                par, jnt, s)
-                w = h / 6.0
-                th = th + w * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0])
-                om = om + w * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1])
-                p1 = p1 + w * (k1[2] + 2.0 * k2[2] + 2.0 * k3[2] + k4[2])
-                p2 = p2 + w * (k1[3] + 2.0 * k2[3] + 2.0 * k3[3] + k4[3])
-            return th, om, p1, p2
+        def substep(th, om, p1, p2, u1, u2, par, jnt, h, karnopp):
+            """One sub-step of antagonist.step: the Karnopp mode, then one RK4 step of h."""
+            s = karnopp and below(om, net_torque(th, p1, p2, par, jnt), jnt.omega_thr, jnt.tau_thr)
+            om = 0.0 if s else om
+            k1 = derivative(th, om, p1, p2, u1, u2, par, jnt, s)
+            k2 = derivative(th + 0.5 * h * k1[0], om + 0.5 * h * k1[1], p1 + 0.5 * h * k1[2],
+                            p2 + 0.5 * h * k1[3], u1, u2, par, jnt, s)
+            k3 = derivative(th + 0.5 * h * k2[0], om + 0.5 * h * k2[1], p1 + 0.5 * h * k2[2],
+                            p2 + 0.5 * h * k2[3], u1, u2, par, jnt, s)
+            k4 = derivative(th + h * k3[0], om + h * k3[1], p1 + h * k3[2], p2 + h * k3[3], u1, u2, par, jnt,
+                            s)
+            w = h / 6.0
+            return (th + w * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0]),
+                    om + w * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1]),
+                    p1 + w * (k1[2] + 2.0 * k2[2] + 2.0 * k3[2] + k4[2]),
+                    p2 + w * (k1[3] + 2.0 * k2[3] + 2.0 * k3[3] + k4[3]))
 
         @fast.jit_closure(tag, noalias=True)
         def step_batch(theta, omega, p1, p2, u, c, cj, dt, substeps, karnopp):
-            for i in range(theta.shape[0]):
-                theta[i], omega[i], p1[i], p2[i] = step_one(
-                    theta[i], omega[i], p1[i], p2[i], u[i, 0], u[i, 1], fast._par(c, i), _joint(cj, i), dt,
-                    substeps, karnopp)
+            """The sub-step loop outside the loop over plants (as ``fast.make_kernels``' batch step),
+            so that the inner loop is one straight body over plants."""
+            h = dt / substeps
+            for _ in range(substeps):
+                for i in range(theta.shape[0]):
+                    theta[i], omega[i], p1[i], p2[i] = substep(
+                        theta[i], omega[i], p1[i], p2[i], u[i, 0], u[i, 1], fast._par(c, i), _joint(cj, i), h,
+                        karnopp)
 
         return types.SimpleNamespace(step_batch=step_batch)
 
