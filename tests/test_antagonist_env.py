@@ -14,6 +14,7 @@ import pma_gym  # noqa: F401 - registers the ids
 from baselines.antagonist import AntagonistFlatness
 from pma_gym.antagonist_runs import simulate
 from pma_gym.envs.antagonist import PMAAntagonistEnv, PMAAntagonistVectorEnv
+from pma_gym.model import fast
 from pma_gym.params import PMAParams
 from pma_gym.scenarios.antagonist import ANTAGONIST_RUNS, antagonist_run
 
@@ -134,6 +135,20 @@ def test_flatness_in_the_env_equals_the_model_loop_runner():
     np.testing.assert_allclose(got[:, 1], trace.theta[:301, 1], rtol=0, atol=1e-12)
     np.testing.assert_allclose(got[:, 0], trace.theta[:301, 0], rtol=0, atol=1e-12)
     assert np.max(np.abs(got[:, 0] - trace.theta_ref[:301, 0])) < 1.5e-4  # it tracks: max <= 0.15 mrad
+
+
+@pytest.mark.skipif(not fast.HAVE_NUMBA, reason="numba is not installed")
+def test_env_under_flatness_control_is_the_same_on_both_backends():
+    """The step move, the link-mass run with its steps moved to 0.1 and 0.2 s, and a Karnopp run
+    (a batch mixing friction laws) give the same trajectory on numba and numpy."""
+    step = dataclasses.replace(antagonist_run("antagonist-step"), duration=0.6)
+    mass = antagonist_run("antagonist-mass")
+    mass = dataclasses.replace(mass, duration=0.6, steps=((0.1, mass.steps[0][1]), (0.2, mass.steps[1][1])))
+    runs = [step, mass, dataclasses.replace(antagonist_run("antagonist-friction-high"), duration=0.6)]
+    on = {b: _flatness_loop(PMAAntagonistVectorEnv(3, scenario=runs, backend=b), 600)
+          for b in ("numba", "numpy")}
+    np.testing.assert_allclose(on["numba"], on["numpy"], rtol=0, atol=1e-11)
+    assert np.ptp(on["numpy"][:, 0]) > 0.5  # the step run moved
 
 
 def test_thesis_valve_in_the_env_equals_the_model_loop_runner():

@@ -1,18 +1,15 @@
-"""The antagonistic joint's numba step against its numpy step (``antagonist.step``), and the env on both."""
+"""The antagonistic joint's numba step against its numpy step (``antagonist.step``); the env on both
+backends under the flatness controller is in ``test_antagonist_env.py``."""
 
 from __future__ import annotations
-
-import dataclasses
 
 import numpy as np
 import pytest
 
-from baselines.antagonist import AntagonistFlatness
-from pma_gym.envs.antagonist import PMAAntagonistEnv, PMAAntagonistVectorEnv
+from pma_gym.envs.antagonist import PMAAntagonistEnv
 from pma_gym.model import antagonist as ant
 from pma_gym.model import fast, fast_antagonist
 from pma_gym.params import PMAParams
-from pma_gym.scenarios.antagonist import antagonist_run
 
 pytestmark = pytest.mark.skipif(not fast.HAVE_NUMBA, reason="numba is not installed")
 
@@ -55,39 +52,6 @@ def test_kernel_equals_numpy_step_over_a_batch(valve: str) -> None:
     assert stuck[:, 0].all() and not stuck[:, 3:].any()  # the closed-valve plant holds; no viscous one sticks
     assert slack[:, 5].any()
     assert np.all(np.isfinite(state))
-
-
-def _flatness_run(backend: str, runs: list, steps: int) -> tuple[np.ndarray, np.ndarray]:
-    """(angles, rewards) of the batched env under the oracle flatness controller on ``backend``."""
-    envs = PMAAntagonistVectorEnv(len(runs), scenario=runs, backend=backend)
-    assert envs.engine.backend == backend
-    ctrl = AntagonistFlatness()
-    _, info = envs.reset(seed=0)
-    angles, rewards = [info["theta"]], []
-    for _ in range(steps):
-        state = (info["theta"], info["omega"], info["p1"], info["p2"])
-        u1, u2 = ctrl(state, info["theta_dd"], tuple(info["theta_ref"].T), tuple(info["sigma_ref"].T),
-                      *info["plant_params"])
-        _, reward, term, _, info = envs.step(np.stack([u1, u2], axis=1))
-        assert not term.any()
-        angles.append(info["theta"])
-        rewards.append(reward)
-    return np.array(angles), np.array(rewards)
-
-
-def test_env_under_flatness_control_is_the_same_on_both_backends() -> None:
-    """The step move, the link-mass run with its steps moved to 0.1 and 0.2 s, and a Karnopp run
-    (a batch mixing friction laws) give the same trajectory and rewards on numba and numpy."""
-    step = dataclasses.replace(antagonist_run("antagonist-step"), duration=0.6)
-    mass = antagonist_run("antagonist-mass")
-    mass = dataclasses.replace(mass, duration=0.6, steps=((0.1, mass.steps[0][1]), (0.2, mass.steps[1][1])))
-    fric = dataclasses.replace(antagonist_run("antagonist-friction-high"), duration=0.6)
-    runs = [step, mass, fric]
-    a_numba, r_numba = _flatness_run("numba", runs, 600)
-    a_numpy, r_numpy = _flatness_run("numpy", runs, 600)
-    np.testing.assert_allclose(a_numba, a_numpy, rtol=0, atol=1e-11)
-    np.testing.assert_allclose(r_numba, r_numpy, rtol=1e-7, atol=1e-9)
-    assert np.ptp(a_numpy[:, 0]) > 0.5  # the step run moved
 
 
 def test_backend_argument_is_checked() -> None:
