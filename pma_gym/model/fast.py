@@ -170,7 +170,10 @@ if HAVE_NUMBA:
         written in (with their names). numba's disk cache keys a compiled function by its own file
         only, so code it inlines from another file is hashed into its cache key here."""
         h = hashlib.sha1()
-        for mod in (*_MODEL_MODULES, _integrators, _params, fast_math, sys.modules[__name__]):
+        # not the antagonist module: its kernels hash it through ``fns``, and a change there need
+        # not recompile the one-muscle kernels (numba's cache follows each function's own file)
+        for mod in (_valve, _muscle, _load, _friction, _plant, _integrators, _params, fast_math,
+                    sys.modules[__name__]):
             with open(mod.__file__, "rb") as fh:
                 h.update(fh.read())
         for fn in fns:
