@@ -44,6 +44,8 @@ from pma_gym.validation import check_choice, check_positive
 
 KNOWLEDGE = ("oracle", "nominal")
 RIG_OBSERVERS = ("ekf", "eso")
+#: the EKF's process noise per step (standard deviations of p Pa, z m, z' m/s, f N): docs/model.md 12.2
+EKF_PROCESS_NOISE = (100.0, 1e-7, 1e-5, 0.03)
 
 
 def valve_step(u: Any, spool: Any, a: float, w: float, width: float) -> tuple[Any, Any]:
@@ -126,7 +128,7 @@ class PlantEKF:
     """
 
     def __init__(self, model: RigModel, sensors: Any,
-                 q: Sequence[float] = (100.0, 1e-7, 1e-5, 0.03)) -> None:
+                 q: Sequence[float] = EKF_PROCESS_NOISE) -> None:
         self.model = model
         r_p = sensors.pressure_noise ** 2 + sensors.pressure_resolution ** 2 / 12.0
         r_y = sensors.length_noise ** 2 + sensors.length_resolution ** 2 / 12.0
@@ -189,6 +191,11 @@ class RigFlatnessController:
         params: the nominal parameters (default ``PMAParams()``).
         observer: ``"ekf"`` (default) or ``"eso"``; used where the env's sensors are not ideal.
         u_max: output saturation, V; ``reset(env)`` takes the env's.
+        process_noise: the EKF's process noise per step, standard deviations of (p Pa, z m,
+            z' m/s, f N) (``PlantEKF``).
+        hold: the stick hold, in encoder steps (0: off): where the predicted state is at rest
+            (|z'| and |yd'| below the Karnopp threshold ``zdot_thr``) with the output within
+            ``hold`` steps of the set point, the command is 0 V (valve closed). Not on the ideal rig.
 
     ``reset(env)`` reads the rig's known parts from the env: ``env.sensors`` (delay, noise
     figures) and ``env.valve_dynamics`` (dead time, lag, deadband). After each ``act`` the
@@ -197,7 +204,8 @@ class RigFlatnessController:
 
     def __init__(self, plant: str = "joint", poles: Sequence[complex] = (-25.0, -25.0, -25.0),
                  knowledge: str = "oracle", params: PMAParams | None = None, observer: str = "ekf",
-                 u_max: float = 5.0) -> None:
+                 u_max: float = 5.0, process_noise: Sequence[float] = EKF_PROCESS_NOISE,
+                 hold: float = 1.0) -> None:
         self.plant = check_choice("plant", plant, tuple(PLANTS))
         self.gains = gains_from_poles(poles)
         self.knowledge = check_choice("knowledge", knowledge, KNOWLEDGE)
@@ -206,6 +214,12 @@ class RigFlatnessController:
         self.params = params or PMAParams()
         self.observer = check_choice("observer", observer, RIG_OBSERVERS)
         self.u_max = check_positive("u_max", u_max)
+        self.process_noise = tuple(float(check_positive("process_noise", q)) for q in process_noise)
+        if len(self.process_noise) != 4:
+            raise ValueError(f"process_noise must have 4 entries (p, z, z', f), got {process_noise!r}")
+        self.hold = float(hold)
+        if not (math.isfinite(self.hold) and self.hold >= 0.0):
+            raise ValueError(f"hold must be a finite number of encoder steps >= 0, got {hold!r}")
         self.estimate: tuple[float, float, float] | None = None
         self._model: RigModel | None = None
         self._cache: tuple[dict | None, PMAParams] = (None, self.params)
@@ -245,7 +259,7 @@ class RigFlatnessController:
         p_m, y_m = float(info["p_meas"]) - self.sensors.pressure_offset, float(info["y_meas"])
         if self.observer == "ekf":
             if self._filter is None:
-                self._filter = PlantEKF(model, self.sensors)
+                self._filter = PlantEKF(model, self.sensors, self.process_noise)
                 self._filter.start(p_m, y_m, par)
             elif m > 0:
                 self._filter.predict(self._spool_input(m - 1), spool_before, par)
@@ -289,9 +303,22 @@ class RigFlatnessController:
             x1 = model.plant.step(*x, v_now, par, model.dt, model.substeps)
             v_next = self._law(x1, None, extrapolate_reference(info["ref"], h + model.dt), par)
             u = u + model.tau * (inverse_deadband(v_next, model.width) - u) / model.dt
+        if self.hold and not self.exact and self._stuck(x, ref, par):
+            # at rest on the set point: the valve closed holds the pressure and the stick the
+            # joint; the law's wanted voltage there is noise, and each of its sign changes is a
+            # jump of twice the deadband in the inverted command that breaks the joint loose
+            u = 0.0
         u = float(min(max(u, -self.u_max), self.u_max)) if math.isfinite(u) else 0.0  # never NaN
         self._cmds.append(u)
         return u
+
+    def _stuck(self, x: tuple, ref: Sequence[float], par: PMAParams) -> bool:
+        """Whether the predicted state is at rest (|z'| below the Karnopp threshold), the reference
+        too, and the output within ``hold`` encoder steps of the set point."""
+        out = self._model.kind.output
+        err = float(out(x[1], par)) - float(out(ref[0], par))
+        rest = max(abs(float(np.squeeze(x[2]))), abs(float(ref[1]))) < par.zdot_thr
+        return rest and abs(err) < self.hold * self.sensors.length_resolution
 
     def _law(self, x: tuple, zdd: Any, ref: Sequence[float], par: PMAParams) -> float:
         """The flatness voltage at the state x (z'' the model's where not measured)."""
