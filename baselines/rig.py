@@ -45,7 +45,9 @@ from pma_gym.validation import check_choice, check_positive
 KNOWLEDGE = ("oracle", "nominal")
 RIG_OBSERVERS = ("ekf", "eso")
 #: the EKF's process noise per step (standard deviations of p Pa, z m, z' m/s, f N): docs/model.md 12.2
-EKF_PROCESS_NOISE = (100.0, 1e-7, 1e-5, 0.03)
+EKF_PROCESS_NOISE = (100.0, 1e-7, 1e-4, 0.3)
+#: the outer loop's error poles on a rig (not the ideal one), 1/s: docs/model.md 12.4
+RIG_POLES = (-40.0, -40.0, -40.0)
 
 
 def valve_step(u: Any, spool: Any, a: float, w: float, width: float) -> tuple[Any, Any]:
@@ -193,6 +195,8 @@ class RigFlatnessController:
         u_max: output saturation, V; ``reset(env)`` takes the env's.
         process_noise: the EKF's process noise per step, standard deviations of (p Pa, z m,
             z' m/s, f N) (``PlantEKF``).
+        rig_poles: the error poles where the readings come from sensors (None: ``poles``); faster
+            than the thesis' so that a load step is caught within the rig's delays.
         hold: the stick hold, in encoder steps (0: off): where the predicted state is at rest
             (|z'| and |yd'| below the Karnopp threshold ``zdot_thr``) with the output within
             ``hold`` steps of the set point, the command is 0 V (valve closed). Not on the ideal rig.
@@ -205,9 +209,10 @@ class RigFlatnessController:
     def __init__(self, plant: str = "joint", poles: Sequence[complex] = (-25.0, -25.0, -25.0),
                  knowledge: str = "oracle", params: PMAParams | None = None, observer: str = "ekf",
                  u_max: float = 5.0, process_noise: Sequence[float] = EKF_PROCESS_NOISE,
-                 hold: float = 1.0) -> None:
+                 hold: float = 1.0, rig_poles: Sequence[complex] | None = RIG_POLES) -> None:
         self.plant = check_choice("plant", plant, tuple(PLANTS))
         self.gains = gains_from_poles(poles)
+        self.rig_gains = self.gains if rig_poles is None else gains_from_poles(rig_poles)
         self.knowledge = check_choice("knowledge", knowledge, KNOWLEDGE)
         if params is not None and not isinstance(params, PMAParams):
             raise ValueError(f"params must be a PMAParams or None, got {params!r}")
@@ -234,6 +239,7 @@ class RigFlatnessController:
         self.sensors = env.sensors
         self.exact = "ydot" in env.sensors.provides and env.sensors.is_ideal
         self.ds = 0 if self.exact else env.sensors.delay
+        self._gains = self.gains if self.exact else self.rig_gains
         self._cmds: list[float] = []  # the commands sent, oldest first
         self._filter: Any = None
         self._m, self._spool_m = 0, 0.0  # the observer's time step and the spool then
@@ -324,7 +330,7 @@ class RigFlatnessController:
         """The flatness voltage at the state x (z'' the model's where not measured)."""
         if zdd is None:
             zdd = self._model.acceleration(x, par)
-        return float(flatness_voltage(*x, zdd, ref, par, self.gains, self._model.kind.load, self.valve,
+        return float(flatness_voltage(*x, zdd, ref, par, self._gains, self._model.kind.load, self.valve,
                                       self.u_max, self._model.law))
 
     def act(self, obs: np.ndarray, info: dict) -> np.ndarray:
