@@ -106,3 +106,24 @@ def test_rig_baselines_are_selectable_by_name():
     assert specs.build("rig-flatness-oracle", sc).knowledge == "oracle"
     with pytest.raises(ValueError, match="every env step"):
         specs.parse("rig-flatness-oracle@10ms")
+
+
+def test_stick_hold_keeps_the_joint_on_a_constant_set_point_with_the_valve_closed():
+    # thesis-8 holds 1.2 rad, ps constant until 3 s: once at rest within one encoder step (a
+    # 12 bit encoder, 2 pi / 4096 rad) of the set point, the valve stays closed and the joint stuck
+    sc = SCENARIOS["thesis-8"]
+    env = PMAJointEnv(scenario=sc, sensors="realistic", valve_dynamics="realistic")
+    ctrl = RigFlatnessController(plant="joint", knowledge="nominal", params=nominal_params(sc))
+    late = [(i, u) for i, _, u in _run(env, ctrl, 3.0) if i["t"] >= 1.0]
+    assert max(abs(i["error"]) for i, _ in late) < 2 * math.pi / 4096
+    assert all(u == 0.0 for _, u in late)
+
+
+@pytest.mark.parametrize("kw, match", [
+    ({"hold": -1.0}, "hold"), ({"hold": math.nan}, "hold"),
+    ({"process_noise": (100.0, 1e-7, 1e-4)}, "process_noise"),
+    ({"process_noise": (100.0, 0.0, 1e-4, 0.3)}, "process_noise"),
+])
+def test_bad_rig_settings_are_refused(kw, match):
+    with pytest.raises(ValueError, match=match):
+        RigFlatnessController(**kw)
