@@ -20,8 +20,12 @@ deadband. All of them are known, deterministic parts of the model, so at control
 4. **Lag and deadband inversion**: u = D^-1(V) + tau dD^-1(V)/dt, the derivative taken along
    the model (the law evaluated once more one step later on the predicted trajectory). This
    makes the spool follow D^-1(V) exactly in continuous time: the relative-degree-four design.
+5. **Stick hold**: at rest on a resting set point, within ``hold`` encoder steps of it, the
+   command is 0 V (the valve closed holds the pressure, the stick the joint) instead of the
+   law's noise through the inverted deadband. On a rig the error poles are ``RIG_POLES``,
+   faster than the thesis', so that a load step is caught within the delays.
 
-With the ideal rig (exact state in ``info``, no delays, no lag) steps 1, 2 and 4 are identities
+With the ideal rig (exact state in ``info``, no delays, no lag) steps 1, 2 and 4 are identities, 5 is off
 and the voltage is ``flatness_voltage`` of the measured state, bit for bit today's controller's.
 """
 
