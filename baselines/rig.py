@@ -22,8 +22,8 @@ deadband. All of them are known, deterministic parts of the model, so at control
    makes the spool follow D^-1(V) exactly in continuous time: the relative-degree-four design.
 5. **Stick hold**: at rest on a resting set point, within ``hold`` encoder steps of it, the
    command is 0 V (the valve closed holds the pressure, the stick the joint) instead of the
-   law's noise through the inverted deadband. On a rig the error poles are ``RIG_POLES``,
-   faster than the thesis', so that a load step is caught within the delays.
+   law's noise through the inverted deadband. On a rig the joint's error poles are
+   ``RIG_POLES``, faster than the thesis', so that a load step is caught within the delays.
 
 With the ideal rig (exact state in ``info``, no delays, no lag) steps 1, 2 and 4 are identities, 5 is off
 and the voltage is ``flatness_voltage`` of the measured state, bit for bit today's controller's.
@@ -50,8 +50,10 @@ KNOWLEDGE = ("oracle", "nominal")
 RIG_OBSERVERS = ("ekf", "eso")
 #: the EKF's process noise per step (standard deviations of p Pa, z m, z' m/s, f N): docs/model.md 12.2
 EKF_PROCESS_NOISE = (100.0, 1e-7, 1e-4, 0.3)
-#: the outer loop's error poles on a rig (not the ideal one), 1/s: docs/model.md 12.4
-RIG_POLES = (-40.0, -40.0, -40.0)
+#: the outer loop's error poles on a rig (not the ideal one) for each plant, 1/s (None: the
+#: ``poles`` argument): docs/model.md 12.4. The length plant leaves its range at the start with
+#: the joint's faster poles
+RIG_POLES: dict[str, tuple | None] = {"joint": (-40.0, -40.0, -40.0), "length": None}
 
 
 def valve_step(u: Any, spool: Any, a: float, w: float, width: float) -> tuple[Any, Any]:
@@ -103,7 +105,10 @@ class RigModel:
         v, spool = valve_step(u, spool, self.a, self.w, self.width)
         par = params or self.params
         p, z, zdot = (self.smooth if smooth else self.plant).step(*x, v, par, self.dt, self.substeps)
-        return (p, self.inside(z, par), zdot), spool
+        z = self.inside(z, par)
+        if not smooth:  # a state that sticks reads z' = 0, as the plant's own state does
+            zdot = np.where(self.plant.stuck(p, z, zdot, par), 0.0, zdot)
+        return (p, z, zdot), spool
 
     def inside(self, z: Any, params: PMAParams) -> Any:
         """z kept 1 um inside the working range, where the model is defined (an estimate or a
@@ -199,8 +204,9 @@ class RigFlatnessController:
         u_max: output saturation, V; ``reset(env)`` takes the env's.
         process_noise: the EKF's process noise per step, standard deviations of (p Pa, z m,
             z' m/s, f N) (``PlantEKF``).
-        rig_poles: the error poles where the readings come from sensors (None: ``poles``); faster
-            than the thesis' so that a load step is caught within the rig's delays.
+        rig_poles: the error poles where the readings come from sensors (None: the plant's
+            ``RIG_POLES``, for the joint faster than the thesis' so that a load step is caught
+            within the rig's delays; for the length plant ``poles``).
         hold: the stick hold, in encoder steps (0: off): where the predicted state is at rest
             (|z'| and |yd'| below the Karnopp threshold ``zdot_thr``) with the output within
             ``hold`` steps of the set point, the command is 0 V (valve closed). Not on the ideal rig.
@@ -213,10 +219,12 @@ class RigFlatnessController:
     def __init__(self, plant: str = "joint", poles: Sequence[complex] = (-25.0, -25.0, -25.0),
                  knowledge: str = "oracle", params: PMAParams | None = None, observer: str = "ekf",
                  u_max: float = 5.0, process_noise: Sequence[float] = EKF_PROCESS_NOISE,
-                 hold: float = 1.0, rig_poles: Sequence[complex] | None = RIG_POLES) -> None:
+                 hold: float = 1.0, rig_poles: Sequence[complex] | None = None) -> None:
         self.plant = check_choice("plant", plant, tuple(PLANTS))
         self.gains = gains_from_poles(poles)
-        self.rig_gains = self.gains if rig_poles is None else gains_from_poles(rig_poles)
+        self.rig_poles = rig_poles
+        if rig_poles is not None:
+            gains_from_poles(rig_poles)  # bad poles refused here, not at the first reset
         self.knowledge = check_choice("knowledge", knowledge, KNOWLEDGE)
         if params is not None and not isinstance(params, PMAParams):
             raise ValueError(f"params must be a PMAParams or None, got {params!r}")
@@ -243,7 +251,8 @@ class RigFlatnessController:
         self.sensors = env.sensors
         self.exact = "ydot" in env.sensors.provides and env.sensors.is_ideal
         self.ds = 0 if self.exact else env.sensors.delay
-        self._gains = self.gains if self.exact else self.rig_gains
+        poles = self.rig_poles if self.rig_poles is not None else RIG_POLES[self.plant]
+        self._gains = self.gains if self.exact or poles is None else gains_from_poles(poles)
         self._cmds: list[float] = []  # the commands sent, oldest first
         self._filter: Any = None
         self._m, self._spool_m = 0, 0.0  # the observer's time step and the spool then

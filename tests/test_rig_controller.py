@@ -123,7 +123,17 @@ def test_stick_hold_keeps_the_joint_on_a_constant_set_point_with_the_valve_close
     ({"hold": -1.0}, "hold"), ({"hold": math.nan}, "hold"),
     ({"process_noise": (100.0, 1e-7, 1e-4)}, "process_noise"),
     ({"process_noise": (100.0, 0.0, 1e-4, 0.3)}, "process_noise"),
+    ({"rig_poles": (1.0, -40.0, -40.0)}, "negative real part"),
 ])
 def test_bad_rig_settings_are_refused(kw, match):
     with pytest.raises(ValueError, match=match):
         RigFlatnessController(**kw)
+
+
+@pytest.mark.parametrize("name", ["thesis-2", "thesis-4"])
+def test_length_plant_on_the_realistic_rig_stays_in_range_from_its_start(name):
+    # the joint's faster rig poles drove the length plant out of its range within 0.2 s; the
+    # length plant keeps the thesis' poles on a rig (_run asserts that no step terminates)
+    sc = SCENARIOS[name]
+    env = ENVS[sc.plant](scenario=sc, sensors="realistic", valve_dynamics="realistic")
+    _run(env, RigFlatnessController(plant=sc.plant, knowledge="nominal", params=nominal_params(sc)), 1.0)
