@@ -105,10 +105,7 @@ class RigModel:
         v, spool = valve_step(u, spool, self.a, self.w, self.width)
         par = params or self.params
         p, z, zdot = (self.smooth if smooth else self.plant).step(*x, v, par, self.dt, self.substeps)
-        z = self.inside(z, par)
-        if not smooth:  # a state that sticks reads z' = 0, as the plant's own state does
-            zdot = np.where(self.plant.stuck(p, z, zdot, par), 0.0, zdot)
-        return (p, z, zdot), spool
+        return (p, self.inside(z, par), zdot), spool
 
     def inside(self, z: Any, params: PMAParams) -> Any:
         """z kept 1 um inside the working range, where the model is defined (an estimate or a

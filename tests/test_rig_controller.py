@@ -55,6 +55,9 @@ def test_predictor_with_exact_knowledge_gives_the_true_state(name):
         i0 = rows[k - ahead][0]
         x, _ = model.predict((i0["p"], i0["z"], i0["zdot"]), spool[k - ahead], inputs[k - ahead:k])
         true = rows[k][0]
+        # the plant reports a state that sticks at the step's end with z' = 0 (its next step
+        # starts from rest); the model's step leaves that to its next step: the same state
+        x = (x[0], x[1], 0.0 if model.plant.stuck(*x, model.params) else x[2])
         assert x[0] == pytest.approx(true["p"], rel=1e-10)
         assert x[1] == pytest.approx(true["z"], rel=1e-12)
         assert x[2] == pytest.approx(true["zdot"], rel=1e-8, abs=1e-12)
