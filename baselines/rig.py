@@ -20,8 +20,12 @@ deadband. All of them are known, deterministic parts of the model, so at control
 4. **Lag and deadband inversion**: u = D^-1(V) + tau dD^-1(V)/dt, the derivative taken along
    the model (the law evaluated once more one step later on the predicted trajectory). This
    makes the spool follow D^-1(V) exactly in continuous time: the relative-degree-four design.
+5. **Stick hold**: at rest on a resting set point, within ``hold`` encoder steps of it, the
+   command is 0 V (the valve closed holds the pressure, the stick the joint) instead of the
+   law's noise through the inverted deadband. On a rig the joint's error poles are
+   ``RIG_POLES``, faster than the thesis', so that a load step is caught within the delays.
 
-With the ideal rig (exact state in ``info``, no delays, no lag) steps 1, 2 and 4 are identities
+With the ideal rig (exact state in ``info``, no delays, no lag) steps 1, 2 and 4 are identities, 5 is off
 and the voltage is ``flatness_voltage`` of the measured state, bit for bit today's controller's.
 """
 
@@ -44,6 +48,12 @@ from pma_gym.validation import check_choice, check_positive
 
 KNOWLEDGE = ("oracle", "nominal")
 RIG_OBSERVERS = ("ekf", "eso")
+#: the EKF's process noise per step (standard deviations of p Pa, z m, z' m/s, f N): docs/model.md 12.2
+EKF_PROCESS_NOISE = (100.0, 1e-7, 1e-4, 0.3)
+#: the outer loop's error poles on a rig (not the ideal one) for each plant, 1/s (None: the
+#: ``poles`` argument): docs/model.md 12.4. The length plant leaves its range at the start with
+#: the joint's faster poles
+RIG_POLES: dict[str, tuple | None] = {"joint": (-40.0, -40.0, -40.0), "length": None}
 
 
 def valve_step(u: Any, spool: Any, a: float, w: float, width: float) -> tuple[Any, Any]:
@@ -126,7 +136,7 @@ class PlantEKF:
     """
 
     def __init__(self, model: RigModel, sensors: Any,
-                 q: Sequence[float] = (100.0, 1e-7, 1e-5, 0.03)) -> None:
+                 q: Sequence[float] = EKF_PROCESS_NOISE) -> None:
         self.model = model
         r_p = sensors.pressure_noise ** 2 + sensors.pressure_resolution ** 2 / 12.0
         r_y = sensors.length_noise ** 2 + sensors.length_resolution ** 2 / 12.0
@@ -189,6 +199,14 @@ class RigFlatnessController:
         params: the nominal parameters (default ``PMAParams()``).
         observer: ``"ekf"`` (default) or ``"eso"``; used where the env's sensors are not ideal.
         u_max: output saturation, V; ``reset(env)`` takes the env's.
+        process_noise: the EKF's process noise per step, standard deviations of (p Pa, z m,
+            z' m/s, f N) (``PlantEKF``).
+        rig_poles: the error poles where the readings come from sensors (None: the plant's
+            ``RIG_POLES``, for the joint faster than the thesis' so that a load step is caught
+            within the rig's delays; for the length plant ``poles``).
+        hold: the stick hold, in encoder steps (0: off): where the predicted state is at rest
+            (|z'| and |yd'| below the Karnopp threshold ``zdot_thr``) with the output within
+            ``hold`` steps of the set point, the command is 0 V (valve closed). Not on the ideal rig.
 
     ``reset(env)`` reads the rig's known parts from the env: ``env.sensors`` (delay, noise
     figures) and ``env.valve_dynamics`` (dead time, lag, deadband). After each ``act`` the
@@ -197,15 +215,25 @@ class RigFlatnessController:
 
     def __init__(self, plant: str = "joint", poles: Sequence[complex] = (-25.0, -25.0, -25.0),
                  knowledge: str = "oracle", params: PMAParams | None = None, observer: str = "ekf",
-                 u_max: float = 5.0) -> None:
+                 u_max: float = 5.0, process_noise: Sequence[float] = EKF_PROCESS_NOISE,
+                 hold: float = 1.0, rig_poles: Sequence[complex] | None = None) -> None:
         self.plant = check_choice("plant", plant, tuple(PLANTS))
         self.gains = gains_from_poles(poles)
+        self.rig_poles = rig_poles
+        if rig_poles is not None:
+            gains_from_poles(rig_poles)  # bad poles refused here, not at the first reset
         self.knowledge = check_choice("knowledge", knowledge, KNOWLEDGE)
         if params is not None and not isinstance(params, PMAParams):
             raise ValueError(f"params must be a PMAParams or None, got {params!r}")
         self.params = params or PMAParams()
         self.observer = check_choice("observer", observer, RIG_OBSERVERS)
         self.u_max = check_positive("u_max", u_max)
+        self.process_noise = tuple(float(check_positive("process_noise", q)) for q in process_noise)
+        if len(self.process_noise) != 4:
+            raise ValueError(f"process_noise must have 4 entries (p, z, z', f), got {process_noise!r}")
+        self.hold = float(hold)
+        if not (math.isfinite(self.hold) and self.hold >= 0.0):
+            raise ValueError(f"hold must be a finite number of encoder steps >= 0, got {hold!r}")
         self.estimate: tuple[float, float, float] | None = None
         self._model: RigModel | None = None
         self._cache: tuple[dict | None, PMAParams] = (None, self.params)
@@ -220,6 +248,8 @@ class RigFlatnessController:
         self.sensors = env.sensors
         self.exact = "ydot" in env.sensors.provides and env.sensors.is_ideal
         self.ds = 0 if self.exact else env.sensors.delay
+        poles = self.rig_poles if self.rig_poles is not None else RIG_POLES[self.plant]
+        self._gains = self.gains if self.exact or poles is None else gains_from_poles(poles)
         self._cmds: list[float] = []  # the commands sent, oldest first
         self._filter: Any = None
         self._m, self._spool_m = 0, 0.0  # the observer's time step and the spool then
@@ -245,7 +275,7 @@ class RigFlatnessController:
         p_m, y_m = float(info["p_meas"]) - self.sensors.pressure_offset, float(info["y_meas"])
         if self.observer == "ekf":
             if self._filter is None:
-                self._filter = PlantEKF(model, self.sensors)
+                self._filter = PlantEKF(model, self.sensors, self.process_noise)
                 self._filter.start(p_m, y_m, par)
             elif m > 0:
                 self._filter.predict(self._spool_input(m - 1), spool_before, par)
@@ -289,15 +319,28 @@ class RigFlatnessController:
             x1 = model.plant.step(*x, v_now, par, model.dt, model.substeps)
             v_next = self._law(x1, None, extrapolate_reference(info["ref"], h + model.dt), par)
             u = u + model.tau * (inverse_deadband(v_next, model.width) - u) / model.dt
+        if self.hold and not self.exact and self._stuck(x, ref, par):
+            # at rest on the set point: the valve closed holds the pressure and the stick the
+            # joint; the law's wanted voltage there is noise, and each of its sign changes is a
+            # jump of twice the deadband in the inverted command that breaks the joint loose
+            u = 0.0
         u = float(min(max(u, -self.u_max), self.u_max)) if math.isfinite(u) else 0.0  # never NaN
         self._cmds.append(u)
         return u
+
+    def _stuck(self, x: tuple, ref: Sequence[float], par: PMAParams) -> bool:
+        """Whether the predicted state is at rest (|z'| below the Karnopp threshold), the reference
+        too, and the output within ``hold`` encoder steps of the set point."""
+        out = self._model.kind.output
+        err = float(out(x[1], par)) - float(out(ref[0], par))
+        rest = max(abs(float(np.squeeze(x[2]))), abs(float(ref[1]))) < par.zdot_thr
+        return rest and abs(err) < self.hold * self.sensors.length_resolution
 
     def _law(self, x: tuple, zdd: Any, ref: Sequence[float], par: PMAParams) -> float:
         """The flatness voltage at the state x (z'' the model's where not measured)."""
         if zdd is None:
             zdd = self._model.acceleration(x, par)
-        return float(flatness_voltage(*x, zdd, ref, par, self.gains, self._model.kind.load, self.valve,
+        return float(flatness_voltage(*x, zdd, ref, par, self._gains, self._model.kind.load, self.valve,
                                       self.u_max, self._model.law))
 
     def act(self, obs: np.ndarray, info: dict) -> np.ndarray:

@@ -55,6 +55,9 @@ def test_predictor_with_exact_knowledge_gives_the_true_state(name):
         i0 = rows[k - ahead][0]
         x, _ = model.predict((i0["p"], i0["z"], i0["zdot"]), spool[k - ahead], inputs[k - ahead:k])
         true = rows[k][0]
+        # the plant reports a state that sticks at the step's end with z' = 0 (its next step
+        # starts from rest); the model's step leaves that to its next step: the same state
+        x = (x[0], x[1], 0.0 if model.plant.stuck(*x, model.params) else x[2])
         assert x[0] == pytest.approx(true["p"], rel=1e-10)
         assert x[1] == pytest.approx(true["z"], rel=1e-12)
         assert x[2] == pytest.approx(true["zdot"], rel=1e-8, abs=1e-12)
@@ -106,3 +109,34 @@ def test_rig_baselines_are_selectable_by_name():
     assert specs.build("rig-flatness-oracle", sc).knowledge == "oracle"
     with pytest.raises(ValueError, match="every env step"):
         specs.parse("rig-flatness-oracle@10ms")
+
+
+def test_stick_hold_keeps_the_joint_on_a_constant_set_point_with_the_valve_closed():
+    # thesis-8 holds 1.2 rad, ps constant until 3 s: once at rest within one encoder step (a
+    # 12 bit encoder, 2 pi / 4096 rad) of the set point, the valve stays closed and the joint stuck
+    sc = SCENARIOS["thesis-8"]
+    env = PMAJointEnv(scenario=sc, sensors="realistic", valve_dynamics="realistic")
+    ctrl = RigFlatnessController(plant="joint", knowledge="nominal", params=nominal_params(sc))
+    late = [(i, u) for i, _, u in _run(env, ctrl, 3.0) if i["t"] >= 1.0]
+    assert max(abs(i["error"]) for i, _ in late) < 2 * math.pi / 4096
+    assert all(u == 0.0 for _, u in late)
+
+
+@pytest.mark.parametrize("kw, match", [
+    ({"hold": -1.0}, "hold"), ({"hold": math.nan}, "hold"),
+    ({"process_noise": (100.0, 1e-7, 1e-4)}, "process_noise"),
+    ({"process_noise": (100.0, 0.0, 1e-4, 0.3)}, "process_noise"),
+    ({"rig_poles": (1.0, -40.0, -40.0)}, "negative real part"),
+])
+def test_bad_rig_settings_are_refused(kw, match):
+    with pytest.raises(ValueError, match=match):
+        RigFlatnessController(**kw)
+
+
+@pytest.mark.parametrize("name", ["thesis-2", "thesis-4"])
+def test_length_plant_on_the_realistic_rig_stays_in_range_from_its_start(name):
+    # the joint's faster rig poles drove the length plant out of its range within 0.2 s; the
+    # length plant keeps the thesis' poles on a rig (_run asserts that no step terminates)
+    sc = SCENARIOS[name]
+    env = ENVS[sc.plant](scenario=sc, sensors="realistic", valve_dynamics="realistic")
+    _run(env, RigFlatnessController(plant=sc.plant, knowledge="nominal", params=nominal_params(sc)), 1.0)
