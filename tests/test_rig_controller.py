@@ -87,13 +87,13 @@ def test_observer_on_the_realistic_rig_is_within_the_noise_bounds(name):
     late = [(i, e) for i, e, _ in rows if i["t"] >= 1.0]
     err = np.array([[e[0] - i["p"], e[1] - i["z"], e[2] - i["zdot"]] for i, e in late])
     rms = np.sqrt(np.mean(err ** 2, axis=0))
-    if sc.plant == "length":
-        reading = math.hypot(0.5 * 0.1 / 4096, 0.1 / 4096 / math.sqrt(12.0))
-    else:  # the angle step mapped through dz/dalpha at the run's mean angle
-        par = PMAParams(**rows[0][0]["params"])
-        alpha = float(np.mean([i["alpha"] for i, _ in late]))
-        dz_da = abs(env.kind.to_length(alpha + 1e-6, par) - env.kind.to_length(alpha - 1e-6, par)) / 2e-6
-        reading = 2 * math.pi / 4096 / math.sqrt(12.0) * dz_da
+    # one reading's error in the output (the sensor's noise and its step's rounding), mapped to the
+    # length through dz/dy at the run's mean output (1 for the length plant)
+    resolution, noise = env.kind.output_sensor
+    par = PMAParams(**rows[0][0]["params"])
+    y = float(np.mean([i[env.kind.output_key] for i, _ in late]))
+    dz_dy = abs(env.kind.to_length(y + 1e-6, par) - env.kind.to_length(y - 1e-6, par)) / 2e-6
+    reading = math.hypot(noise, resolution / math.sqrt(12.0)) * dz_dy
     assert rms[0] < 3000.0
     assert rms[1] < 2.0 * reading
     assert rms[2] < math.sqrt(2.0) * reading / 5e-3
