@@ -37,16 +37,16 @@ from typing import Any
 
 import numpy as np
 
-from baselines.flatness import VALVE_INVERSES, flatness_voltage, gains_from_poles
+from baselines.flatness import KNOWLEDGE, VALVE_INVERSES, flatness_voltage, gains_from_poles
 from baselines.observer import Observer
-from pma_gym.model.actuator import deadband, lag_factor, lag_mean_weight
+from baselines.readings import ParamsReader
+from pma_gym.model.actuator import deadband, lag_factor, lag_mean_weight, lag_step
 from pma_gym.model.muscle import resolve_force_law
 from pma_gym.model.plant import Plant
 from pma_gym.params import PMAParams
 from pma_gym.plants import PLANTS, plant_kind
 from pma_gym.validation import check_choice, check_positive
 
-KNOWLEDGE = ("oracle", "nominal")
 RIG_OBSERVERS = ("ekf", "eso")
 #: the EKF's process noise per step (standard deviations of p Pa, z m, z' m/s, f N): docs/model.md 12.2
 EKF_PROCESS_NOISE = (100.0, 1e-7, 1e-4, 0.3)
@@ -59,10 +59,8 @@ RIG_POLES: dict[str, tuple | None] = {"joint": (-40.0, -40.0, -40.0), "length": 
 def valve_step(u: Any, spool: Any, a: float, w: float, width: float) -> tuple[Any, Any]:
     """(effective voltage of the step, spool at its end) for the spool input u held over a step:
     the lag's exact step and its mean (``pma_gym.model.actuator``), then the deadband, V."""
-    if a == 0.0 and w == 0.0:
-        return (deadband(u, width) if width else u), u
-    mean = u + (spool - u) * w
-    return (deadband(mean, width) if width else mean), u + (spool - u) * a
+    mean, spool = lag_step(u, spool, a, w)
+    return (deadband(mean, width) if width else mean), spool
 
 
 def inverse_deadband(v: Any, width: float) -> Any:
@@ -236,11 +234,12 @@ class RigFlatnessController:
             raise ValueError(f"hold must be a finite number of encoder steps >= 0, got {hold!r}")
         self.estimate: tuple[float, float, float] | None = None
         self._model: RigModel | None = None
-        self._cache: tuple[dict | None, PMAParams] = (None, self.params)
+        self._read_params = ParamsReader()
 
     def reset(self, env: Any) -> None:
         """Start an episode on ``env`` (its plant, valve, force law, sensors and valve dynamics)."""
         env = getattr(env, "unwrapped", env)
+        self._read_params.reset()
         self.plant = check_choice("env.plant_kind", env.plant_kind, tuple(PLANTS))
         self.u_max = float(env.u_max)
         self.valve = check_choice("env.valve", env.valve, tuple(VALVE_INVERSES))
@@ -256,12 +255,7 @@ class RigFlatnessController:
         self.estimate = None
 
     def _believed(self, info: dict) -> PMAParams:
-        if self.knowledge == "nominal":
-            return self.params
-        d = info["params"]
-        if d != self._cache[0]:
-            self._cache = (dict(d), PMAParams(**d))
-        return self._cache[1]
+        return self.params if self.knowledge == "nominal" else self._read_params(info)
 
     def _spool_input(self, j: int) -> float:
         """The spool's input on step j: the command sent dv steps before (0 V before the start)."""
@@ -298,7 +292,7 @@ class RigFlatnessController:
         m = max(k - self.ds, 0)
         spool_before = self._spool_m
         if m > self._m:  # the observer's time line moves on a step: so does its spool
-            _, self._spool_m = valve_step(self._spool_input(m - 1), spool_before, model.a, model.w, 0.0)
+            self._spool_m = lag_step(self._spool_input(m - 1), spool_before, model.a, model.w)[1]
             self._m = m
         if self.exact:
             x, zdd = (info["p"], info["z"], info["zdot"]), info["zddot"]

@@ -10,14 +10,14 @@ from pathlib import Path
 from typing import Any
 
 from stable_baselines3.common.callbacks import BaseCallback
-from stable_baselines3.common.vec_env import VecNormalize
+from stable_baselines3.common.vec_env import VecFrameStack, VecNormalize
 
 from train.norm import save_stats
 
 
 def normalisation_of(venv: Any) -> Any:
     """The env whose statistics are saved: under a frame stack over the normalisation, the one inside."""
-    return venv.venv if type(venv).__name__ == "VecFrameStack" else venv
+    return venv.venv if isinstance(venv, VecFrameStack) else venv
 
 
 class SaveNorm(BaseCallback):
