@@ -30,7 +30,7 @@ from pma_gym.references import Constant, Reference, Sinusoid, SmoothStep, Sum
 
 BAR = 1e5  # Pa
 PARAM_FIELDS = tuple(f.name for f in fields(PMAParams) if f.init)
-JOINT_FIELDS = tuple(f.name for f in fields(ant.AntagonistParams))
+JOINT_FIELDS = ant.JOINT_FIELDS
 
 
 @dataclass(frozen=True)
@@ -181,18 +181,26 @@ def _active(runs: list[Run], t: float) -> tuple:
     return tuple((sum(t >= w - 1e-12 for w, _ in r.steps), t >= r.mass_time - 1e-12) for r in runs)
 
 
-def _batch_friction(runs: list[Run], friction: str | None) -> str:
+#: why a run ended early, by the code ``end_code`` gives (1 + the index)
+REASONS = ("angle_range", "pressure_range", "non_finite")
+
+
+def batch_friction(runs: list[Run], friction: str | None) -> str:
+    """The friction law of a batch: ``friction`` where given, else Karnopp if any run has it."""
     if friction is not None:
         return friction
     return "karnopp" if any(r.friction == "karnopp" for r in runs) else "viscous"
 
 
-def _outside(theta: np.ndarray, omega: np.ndarray, p1: np.ndarray, p2: np.ndarray, params: PMAParams,
-             joint: ant.AntagonistParams) -> np.ndarray:
-    """Runs whose state left the muscles' branch or a finite, positive pressure (an early end)."""
+def end_code(theta: Any, omega: Any, p1: Any, p2: Any, params: PMAParams, joint: ant.AntagonistParams) -> Any:
+    """0 inside, else 1 + the index of the reason in ``REASONS``: a non-finite state first, then an
+    angle off the muscles' branch, then a pressure not above zero (an early end)."""
     lo, hi = ant.angle_range(params, joint)
     finite = np.isfinite(theta) & np.isfinite(omega) & np.isfinite(p1) & np.isfinite(p2)
-    return ~finite | (theta < lo) | (theta > hi) | ~(p1 > 0) | ~(p2 > 0)
+    outside = (theta < lo) | (theta > hi)
+    code = np.where(~(p1 > 0) | ~(p2 > 0), 2, 0)
+    code = np.where(outside, 1, code)
+    return np.where(~finite, 3, code)
 
 
 def simulate(runs: list[Run], controller: Callable, params: PMAParams | None = None,
@@ -206,7 +214,7 @@ def simulate(runs: list[Run], controller: Callable, params: PMAParams | None = N
     """
     params = params or PMAParams()
     joint = joint or ant.AntagonistParams()
-    law = _batch_friction(runs, friction)
+    law = batch_friction(runs, friction)
     steps = int(round(max(r.duration for r in runs) / dt))
     t = np.arange(steps + 1) * dt
     plant_params, plant_joint = plant_parameters(runs, 0.0, params, joint, friction)
@@ -228,7 +236,7 @@ def simulate(runs: list[Run], controller: Callable, params: PMAParams | None = N
         u1, u2 = np.where(ended, 0.0, u1), np.where(ended, 0.0, u2)
         volts.append((u1, u2))
         new = ant.step(theta, omega, p1, p2, u1, u2, plant_params, plant_joint, valve, law, dt, substeps)
-        out = _outside(*new, plant_params, plant_joint) & ~ended
+        out = (end_code(*new, plant_params, plant_joint) > 0) & ~ended
         end = np.where(out, t[k + 1], end)
         hold = np.isfinite(end)  # an ended run keeps its last state inside the range
         theta, omega, p1, p2 = (np.where(hold, old, x)

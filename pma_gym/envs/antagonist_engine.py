@@ -20,7 +20,15 @@ from typing import Any
 
 import numpy as np
 
-from pma_gym.antagonist_runs import JOINT_FIELDS, PARAM_FIELDS, Run, plant_parameters
+from pma_gym.antagonist_runs import (
+    JOINT_FIELDS,
+    PARAM_FIELDS,
+    REASONS,
+    Run,
+    batch_friction,
+    end_code,
+    plant_parameters,
+)
 from pma_gym.envs.backend import select_backend
 from pma_gym.envs.rules import OBS_BOUND, P_CENTRE, P_SPAN
 from pma_gym.envs.vector_reference import BatchedReference
@@ -38,7 +46,6 @@ OBS_NAMES = ("p1", "p2", "theta", "omega", "theta_ref", "theta_ref_d1", "theta_r
 ANGLE_SCALES = (1.5, 5.0, 50.0, 500.0)
 SIGMA_RATE_SCALE = 2e6  # Pa/s of p1 + p2: a 1 bar mean-pressure change over 0.3 s peaks near 0.7e6
 #: why an episode ended early (``info["termination_reason"]``)
-REASONS = ("angle_range", "pressure_range", "non_finite")
 DEFAULT_SCENARIO = "antagonist-step"
 RANDOM = "random"
 FORCE_LAWS = ("physical",)
@@ -188,7 +195,7 @@ class AntagonistEngine:
         par, jnt = self._cols
         self.params = self.base_params.with_changes(**par) if par else self.base_params
         self.joint = self.base_joint.with_changes(**jnt) if jnt else self.base_joint
-        self.law = self.friction or ("karnopp" if "karnopp" in laws else "viscous")
+        self.law = batch_friction(self.runs, self.friction)
         if self._kernels is not None:
             self._tables = fast_antagonist.param_tables(self.params, self.joint, self.n)
         for i in ix:
@@ -231,14 +238,9 @@ class AntagonistEngine:
         return new
 
     def outcome(self, theta: Any, omega: Any, p1: Any, p2: Any) -> np.ndarray:
-        """0 inside, else 1 + the index of the reason in ``REASONS``: a non-finite state first,
-        then an angle off the muscles' branch, then a pressure not above zero."""
-        lo, hi = ant.angle_range(self.params, self.joint)
-        finite = np.isfinite(theta) & np.isfinite(omega) & np.isfinite(p1) & np.isfinite(p2)
-        outside = (theta < lo) | (theta > hi)
-        code = np.where(~(p1 > 0) | ~(p2 > 0), 2, 0)
-        code = np.where(outside, 1, code)
-        return np.broadcast_to(np.where(~finite, 3, code), (self.n,)).astype(np.int64)
+        """``antagonist_runs.end_code`` of every plant: 0 inside, else 1 + the index into ``REASONS``."""
+        code = end_code(theta, omega, p1, p2, self.params, self.joint)
+        return np.broadcast_to(code, (self.n,)).astype(np.int64)
 
     def truncated(self) -> np.ndarray:
         return self.k >= self.n_steps

@@ -94,6 +94,10 @@ class AntagonistParams:
         return AntagonistParams(**{**{f.name: getattr(self, f.name) for f in fields(self)}, **changes})
 
 
+#: the link and pulley parameters by name, in the order of their fields
+JOINT_FIELDS: tuple[str, ...] = tuple(f.name for f in fields(AntagonistParams))
+
+
 def angle_range(params: PMAParams, joint: AntagonistParams) -> tuple[Any, Any]:
     """Angles keeping both muscles on the physical law's branch: |theta| < (z_max - z_n)/r, and both
     longer than h/sqrt(3) (docs/model.md 11.1), rad."""

@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import types
 from collections import namedtuple
-from dataclasses import fields
 from typing import Any
 
 import numpy as np
@@ -25,7 +24,7 @@ from pma_gym.model.friction import below_thresholds
 from pma_gym.model.valve import VALVES
 from pma_gym.params import PMAParams
 
-JOINT_FIELDS: tuple[str, ...] = tuple(f.name for f in fields(ant.AntagonistParams))
+JOINT_FIELDS = ant.JOINT_FIELDS
 N_JOINT = len(JOINT_FIELDS)
 JointTuple = namedtuple("JointTuple", JOINT_FIELDS)  # type: ignore[misc]
 """Stand-in for ``AntagonistParams`` inside compiled code: same attribute names, floats."""
