@@ -90,7 +90,7 @@ from pma_gym.sysid.intervals import (
     unexercised,
     window_bootstrap,
 )
-from pma_gym.sysid.problem import FITTABLE, THRESHOLDS, FitSetup, Problem
+from pma_gym.sysid.problem import FITTABLE, THRESHOLDS, FitSetup, Problem, scaled
 
 __all__ = ["FITTABLE", "THRESHOLDS", "Estimate", "FitResult", "check_names", "fit", "noise_std"]
 
@@ -223,11 +223,6 @@ class FitState:
         return s2, self.prob.jac_windows(self.sol.x)[:, :, [self.prob.names.index(n) for n in rest]]
 
 
-def _scaled(par: PMAParams, name: str, factor: float) -> PMAParams:
-    """``par`` with its ``name`` times ``factor``."""
-    return par.with_changes(**{name: float(getattr(par, name)) * factor})
-
-
 def continuation(setup: FitSetup, smooth: list[str], thresholds: list[str], start: PMAParams,
                  window: float) -> FitState:
     """The stages of windows (``_stages``): in each, the thresholds moved to the best of a grid
@@ -240,7 +235,7 @@ def continuation(setup: FitSetup, smooth: list[str], thresholds: list[str], star
             grid = coarse if w == _stages(window)[0] else coarse ** 0.25
             cost, state.states = setup.threshold_scan(name, state.current, grid, w, state.states)
             factor = grid[int(np.argmin(cost))]
-            state.current = _scaled(state.current, name, factor)
+            state.current = scaled(state.current, name, factor)
         if smooth:
             fixed = {n: float(getattr(state.current, n)) for n in thresholds if n not in smooth}
             prob = setup.problem(smooth, setup.nominal.with_changes(**fixed), w)
@@ -268,7 +263,7 @@ def profile_thresholds(setup: FitSetup, state: FitState, thresholds: list[str], 
             cost = profile_cost(r, jw)
             best = int(np.argmin(cost))
             state.states = a_all[best]
-            state.current = _scaled(state.current, name, grid[best])
+            state.current = scaled(state.current, name, grid[best])
             if coarse_pass and cost[0] <= cost[best] + 3.84 * s2 and cost[-1] <= cost[best] + 3.84 * s2:
                 flat.add(name)  # flat over the whole coarse grid: never exercised
                 break

@@ -31,6 +31,11 @@ def _local_fit(x: np.ndarray, starts: np.ndarray, dt: float, k: int,
     return coef[0], (coef[1] if degree >= 1 else np.zeros_like(coef[0]))
 
 
+def scaled(par: PMAParams, name: str, factor: float) -> PMAParams:
+    """``par`` with its ``name`` times ``factor``."""
+    return par.with_changes(**{name: float(getattr(par, name)) * factor})
+
+
 def eig_psd(h: np.ndarray, rtol: float = 1e-10) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Eigenvalues and eigenvectors of stacks of symmetric positive semi-definite H (..., n, n), and
     the level (..., 1) up to which an eigenvalue counts as zero: ``rtol`` times the largest.
@@ -323,7 +328,7 @@ class FitSetup:
         """
         prob = self.problem([name], base, window)
         prob.start_from(states)  # else from the local polynomial guesses
-        sets = [base.with_changes(**{name: float(getattr(base, name)) * f}) for f in factors]
+        sets = [scaled(base, name, f) for f in factors]
         a = prob.start_states(np.zeros(1))
         r = prob.residuals(prob.simulate(sets, [prob.states(a)] * len(sets)))
         return np.sum(r.reshape(2, prob.w + 1, len(sets), prob.nw) ** 2, axis=(0, 1, 3)), a
@@ -338,7 +343,7 @@ class FitSetup:
         """
         prob = self.problem([name], base, window, offset, keep)
         a0 = states if states is not None and states.size == 3 * prob.nw else np.zeros(3 * prob.nw)
-        sets = [base.with_changes(**{name: float(getattr(base, name)) * f}) for f in factors]
+        sets = [scaled(base, name, f) for f in factors]
         best_a, best_r = prob.state_steps_many(sets, np.tile(a0, (len(sets), 1)), 3)
         return best_r.transpose(2, 3, 0, 1).reshape(len(sets), prob.nw, -1), best_a
 
