@@ -195,11 +195,11 @@ if HAVE_NUMBA:
             flags.noalias = True
             super().__init__(typingctx, targetctx, library, args, return_type, flags, locals)
 
-    def _clone(fn: Callable, glb: dict, tag: str, inline: bool = False) -> Any:
-        """``fn``'s code bound to the globals ``glb``, numba-compiled (cached on disk by name)."""
+    def _clone(fn: Callable, glb: dict) -> Any:
+        """``fn``'s code bound to the globals ``glb``, compiled to be inlined (cached on disk by name)."""
         clone = types.FunctionType(fn.__code__, glb, fn.__name__, fn.__defaults__, fn.__closure__)
-        clone.__qualname__ = f"{fn.__qualname__}_{tag}{_HASH}"
-        return numba.njit(cache=True, nogil=True, error_model="numpy", forceinline=inline)(clone)
+        clone.__qualname__ = f"{fn.__qualname__}_{_HASH}"
+        return numba.njit(cache=True, nogil=True, error_model="numpy", forceinline=True)(clone)
 
     class _KeyedCache(numba.core.caching.FunctionCache):
         """numba's disk cache for a closure, indexed by a key of ours: numba's own index key pickles
@@ -247,7 +247,7 @@ if HAVE_NUMBA:
             dep = glb.get(name)
             if isinstance(dep, types.FunctionType) and dep in models:
                 glb[name] = jit_model(dep)
-        _COMPILED[fn] = _clone(fn, glb, "", inline=True)
+        _COMPILED[fn] = _clone(fn, glb)
         return _COMPILED[fn]
 
     @_njit

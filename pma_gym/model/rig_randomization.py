@@ -96,7 +96,7 @@ class DelayLine:
 
 
 def _figures(n: int, names: tuple, start: dict) -> dict:
-    return {name: np.full(n, start.get(name, 0), dtype=np.int64 if name in ("delay", "dead_time") else float)
+    return {name: np.full(n, start.get(name, 0), dtype=np.int64 if name in _INTEGER else float)
             for name in names}
 
 
