@@ -122,9 +122,9 @@ class PMAEnv(gym.Env):
         _, options = check_options(options, 1, batched=False)
         source = self._source
         if "scenario" in options:
-            source = get_scenario(options["scenario"][0], self.plant_kind)
+            source = get_scenario(options["scenario"], self.plant_kind)
         self.scenario = None  # a failed reset leaves no episode to step
-        state = options["state"][0] if "state" in options else None
+        state = options.get("state")
         ep = start_episode(self.settings, pick_scenario(source, self.np_random), state)
         self.scenario, self.friction, self._n_steps = ep.scenario, ep.friction, ep.n_steps
         self._par.start(0, ep.params, ep.schedule)

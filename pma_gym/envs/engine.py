@@ -28,10 +28,9 @@ def readonly(a: np.ndarray) -> np.ndarray:
 
 
 def check_options(options: Any, n: int, batched: bool) -> tuple[np.ndarray | None, dict]:
-    """Reset ``options`` checked: (``reset_mask`` or None, the options with ``scenario`` and
-    ``state`` as one entry per plant). The batched env also takes ``reset_mask`` and, for
-    ``scenario`` and ``state``, one entry per env; the single env's ``state`` is checked by
-    ``start_episode``."""
+    """Reset ``options`` checked: (``reset_mask`` or None, the options). The batched env also takes
+    ``reset_mask``, and its ``scenario`` and ``state`` come back as one entry per plant; the single
+    env's come back as given (its ``state`` is checked by ``start_episode``)."""
     if options is not None and not isinstance(options, dict):
         raise ValueError(f"reset options = {options!r} must be a dict or None")
     options = dict(options or {})
@@ -40,11 +39,10 @@ def check_options(options: Any, n: int, batched: bool) -> tuple[np.ndarray | Non
     if unknown:
         valid = sorted((*RESET_OPTIONS, "reset_mask")) if batched else list(RESET_OPTIONS)
         raise ValueError(f"unknown reset option(s) {unknown}; valid are {valid}")
-    if "scenario" in options:
-        entry = options["scenario"]
-        options["scenario"] = per_env(entry, n, "options['scenario']") if batched else [entry]
-    if "state" in options:
-        options["state"] = _states(options["state"], n) if batched else [options["state"]]
+    if batched and "scenario" in options:
+        options["scenario"] = per_env(options["scenario"], n, "options['scenario']")
+    if batched and "state" in options:
+        options["state"] = _states(options["state"], n)
     if mask is not None:
         mask = np.asarray(mask)
         if mask.dtype != np.bool_ or mask.shape != (n,) or not mask.any():
