@@ -18,13 +18,13 @@ import numpy as np
 
 from pma_gym.antagonist_reference import SCOPES, karnopp_batch, must_hold, rows, run_batch, static_lines
 from pma_gym.antagonist_runs import Trace
+from pma_gym.apps.figures import DPI_RANGE, check_dpi
 from pma_gym.model import antagonist as ant
 from pma_gym.params import PMAParams
 
 DEFAULT_OUT = "out/antagonist"  # ignored by git
 MARKER = "report.md"
 OWNED = ("fig_step.png",)
-DPI_RANGE = (50, 600)
 HEADER = ("| run | y2 | rms / max [mrad] | p1 [bar g] | p2 [bar g] | u1 [V] | u2 [V] | saturated | other |\n"
           "|---|---|---|---|---|---|---|---|---|")
 
@@ -91,8 +91,7 @@ def report(valve: str, scope: str, stiffness: bool) -> tuple[list[str], Trace, l
 
 
 def _check(args: argparse.Namespace) -> None:
-    if not DPI_RANGE[0] <= args.dpi <= DPI_RANGE[1]:
-        raise ValueError(f"--dpi {args.dpi} is outside [{DPI_RANGE[0]}, {DPI_RANGE[1]}]")
+    check_dpi(args.dpi)
 
 
 def _handle(args: argparse.Namespace) -> int:

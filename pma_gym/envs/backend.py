@@ -81,10 +81,6 @@ def _rule_functions(kind: PlantKind, law: ForceLaw, compile_: Callable[[Callable
     return dict({name: compile_(fn) for name, fn in fns.items()}, straightens=kind.straightens)
 
 
-def _same(fn: Callable) -> Callable:
-    return fn
-
-
 def _scalar_where(cond: Any, a: Any, b: Any) -> Any:
     return a if cond else b
 
@@ -120,7 +116,7 @@ class NumpyStepper:
         self._friction = _KarnoppWhere()
         self.plant = Plant(load=kind.load_force, valve=valve, friction=self._friction, integrator=integrator,
                            force_law=force_law)
-        fns = _rule_functions(kind, self.plant.law, _same)
+        fns = _rule_functions(kind, self.plant.law, rules.as_written)
         self.rules = rules.make_rules(np, **fns)
         self._float_rules = rules.make_rules(_np_floats, **fns)
         self._float_par: tuple[bytes, Any] = (b"", None)

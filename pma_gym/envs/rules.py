@@ -47,11 +47,12 @@ OBS_NAMES = (
 
 
 
-def _plain(fn: Callable) -> Callable:
+def as_written(fn: Callable) -> Callable:
+    """The identity: the rules run as the Python functions they are (numpy, or floats)."""
     return fn
 
 
-def make_scoring(xp: Any, jit: Callable[[Callable], Any] = _plain) -> tuple[Any, Any, Any]:
+def make_scoring(xp: Any, jit: Callable[[Callable], Any] = as_written) -> tuple[Any, Any, Any]:
     """``(bound, observation, reward)`` on the array namespace ``xp``, each passed through ``jit``
     (numba's compile for the kernels): the rules that need no plant."""
 
@@ -100,7 +101,7 @@ def make_rules(
     xp: Any, *, load_force: Callable, muscle_force: Callable, lengths: Callable, output: Callable,
     output_rate: Callable, straightens: bool, net_force: Callable = net_force,
     slip_acceleration: Callable = slip_acceleration, stick_test: Callable = karnopp_stuck,
-    jit: Callable[[Callable], Any] = _plain,
+    jit: Callable[[Callable], Any] = as_written,
 ) -> types.SimpleNamespace:
     """The rules of a step for one plant, on the array namespace ``xp``: ``range_code``,
     ``outcome``, ``observation``, ``reward`` and ``after_transition``, each passed through ``jit``.

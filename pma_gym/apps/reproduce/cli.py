@@ -8,13 +8,13 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from pma_gym.apps.figures import DPI_RANGE, check_dpi
 from pma_gym.apps.reproduce.experiments import select
 from pma_gym.apps.reproduce.report import MARKER, valve_comparison, write_reproduction
 
 DEFAULT_OUT = "out/reproduction"  # ignored by git; the committed docs/reproduction is an explicit --out
 #: what else reproduce writes (replaced as a whole; other files in --out are kept)
 OWNED = ("exp_*.png", "fig_*.png", "metrics.csv", "claims.csv", "openloop.csv", "physical")
-DPI_RANGE = (50, 600)  # PNG resolution: 600 dpi is print quality, more only costs memory
 
 
 def _check(valve: str, jobs: int, dpi: int) -> None:
@@ -22,8 +22,7 @@ def _check(valve: str, jobs: int, dpi: int) -> None:
         raise ValueError(f"valve = {valve!r}; valid valves are ['physical', 'thesis']")
     if not (isinstance(jobs, int) and jobs >= 0):
         raise ValueError(f"jobs = {jobs!r} must be an integer >= 0 (0: one per CPU)")
-    if not (isinstance(dpi, int) and DPI_RANGE[0] <= dpi <= DPI_RANGE[1]):
-        raise ValueError(f"dpi = {dpi!r} is not allowed; it must be an integer in {list(DPI_RANGE)}")
+    check_dpi(dpi)
 
 
 def reproduce(only: Sequence[str] | None = None, out: str | Path = DEFAULT_OUT, valve: str = "thesis",
