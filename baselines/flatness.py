@@ -36,7 +36,7 @@ from pma_gym.model.muscle import (
 )
 from pma_gym.model.valve import physical_valve_voltage, thesis_flow_function
 from pma_gym.params import PMAParams
-from pma_gym.plants import PLANTS, PlantKind, plant_of_load
+from pma_gym.plants import PLANTS, PlantKind, plant_of_load, supporting
 from pma_gym.validation import check_choice, check_positive
 
 KNOWLEDGE = ("oracle", "nominal")
@@ -220,7 +220,7 @@ class FlatnessController(VoltagePolicy):
         force_law: str | ForceLaw = "thesis",
         observer: Any = None,
     ) -> None:
-        self.plant = check_choice("plant", plant, tuple(PLANTS))
+        self.plant = check_choice("plant", plant, supporting("one_muscle"))
         self.gains = gains_from_poles(poles)
         self.poles = tuple(poles)
         self.knowledge = check_choice("knowledge", knowledge, KNOWLEDGE)
@@ -254,7 +254,7 @@ class FlatnessController(VoltagePolicy):
         env = getattr(env, "unwrapped", env)
         kind = getattr(env, "plant_kind", None)
         if kind is not None:
-            self.plant = check_choice("env.plant_kind", kind, tuple(PLANTS))
+            self.plant = check_choice("env.plant_kind", kind, supporting("one_muscle"))
         if getattr(env, "u_max", None) is not None:
             self.u_max = float(env.u_max)
         valve = getattr(env, "valve", None)

@@ -33,7 +33,7 @@ from baselines.readings import VoltagePolicy, batch, reference
 from pma_gym.model.muscle import THESIS_LAW, resolve_force_law
 from pma_gym.model.plant import equilibrium_pressure
 from pma_gym.params import PMAParams
-from pma_gym.plants import PLANTS
+from pma_gym.plants import PLANTS, supporting
 from pma_gym.validation import check_positive
 
 #: plant -> (Kp [Pa/m], Ki [Pa/(m s)], Kd [Pa s/m], Kp_p [V/Pa]); see the module docstring
@@ -73,8 +73,9 @@ class PID(VoltagePolicy):
         control_period: float | None = None,
         observer: Any = None,
     ) -> None:
-        if not isinstance(plant, str) or plant not in PLANTS:
-            raise ValueError(f"plant = {plant!r} is not allowed; valid values are {list(PLANTS)}")
+        valid = supporting("one_muscle")
+        if not isinstance(plant, str) or plant not in valid:
+            raise ValueError(f"plant = {plant!r} is not allowed; valid values are {list(valid)}")
         if gains is not None and (len(gains) != 4 or not all(np.isfinite(g) and g >= 0 for g in gains)):
             raise ValueError(f"gains = {gains!r} must be four finite numbers >= 0 (Kp, Ki, Kd, Kp_p)")
         if params is not None and not isinstance(params, PMAParams):
@@ -109,8 +110,9 @@ class PID(VoltagePolicy):
         env = getattr(env, "unwrapped", env)
         kind = getattr(env, "plant_kind", None)
         if kind is not None:
-            if kind not in PLANTS:
-                raise ValueError(f"env.plant_kind = {kind!r}; valid values are {list(PLANTS)}")
+            valid = supporting("one_muscle")
+            if kind not in valid:
+                raise ValueError(f"env.plant_kind = {kind!r}; valid values are {list(valid)}")
             self.plant = kind
         if getattr(env, "u_max", None) is not None:
             self.u_max = float(env.u_max)

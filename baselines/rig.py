@@ -44,7 +44,7 @@ from pma_gym.model.actuator import deadband, lag_factor, lag_mean_weight, lag_st
 from pma_gym.model.muscle import resolve_force_law
 from pma_gym.model.plant import Plant
 from pma_gym.params import PMAParams
-from pma_gym.plants import PLANTS, plant_kind
+from pma_gym.plants import plant_kind, supporting
 from pma_gym.validation import check_choice, check_positive
 
 RIG_OBSERVERS = ("ekf", "eso")
@@ -215,7 +215,7 @@ class RigFlatnessController:
                  knowledge: str = "oracle", params: PMAParams | None = None, observer: str = "ekf",
                  u_max: float = 5.0, process_noise: Sequence[float] = EKF_PROCESS_NOISE,
                  hold: float = 1.0, rig_poles: Sequence[complex] | None = None) -> None:
-        self.plant = check_choice("plant", plant, tuple(PLANTS))
+        self.plant = check_choice("plant", plant, supporting("one_muscle"))
         self.gains = gains_from_poles(poles)
         self.rig_poles = rig_poles
         if rig_poles is not None:
@@ -240,7 +240,7 @@ class RigFlatnessController:
         """Start an episode on ``env`` (its plant, valve, force law, sensors and valve dynamics)."""
         env = getattr(env, "unwrapped", env)
         self._read_params.reset()
-        self.plant = check_choice("env.plant_kind", env.plant_kind, tuple(PLANTS))
+        self.plant = check_choice("env.plant_kind", env.plant_kind, supporting("one_muscle"))
         self.u_max = float(env.u_max)
         self.valve = check_choice("env.valve", env.valve, tuple(VALVE_INVERSES))
         self._model = RigModel(env, self.params)

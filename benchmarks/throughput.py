@@ -30,7 +30,7 @@ import numpy as np
 import pma_gym  # noqa: F401  (registers the ids)
 from pma_gym.envs.vector import PMAVectorEnv
 from pma_gym.model import fast
-from pma_gym.plants import PLANTS
+from pma_gym.plants import PLANTS, supporting
 
 
 def _best_rate(run: Callable[[int], int], seconds: float, repeats: int) -> float:
@@ -112,7 +112,7 @@ def ppo_rate(make_venv: Callable[[], object], timesteps: int, n_steps: int, batc
 
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--plant", default="joint", choices=("joint", "length"))
+    ap.add_argument("--plant", default="joint", choices=supporting("one_muscle"))
     ap.add_argument("--sizes", default="1,64,1024,4096", help="batch sizes N")
     ap.add_argument("--seconds", type=float, default=0.4, help="time per measurement")
     ap.add_argument("--repeats", type=int, default=3)

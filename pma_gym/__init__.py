@@ -11,9 +11,5 @@ for _kind in PLANTS.values():
     if _kind.env_id not in registry:
         register(id=_kind.env_id, entry_point=_kind.entry_point, vector_entry_point=_kind.vector_entry_point,
                  disable_env_checker=False)
-# the antagonistic joint is not in PLANTS yet (its state is not the one-muscle layout)
-if "pma_gym/PMAAntagonist-v0" not in registry:
-    register(id="pma_gym/PMAAntagonist-v0", entry_point="pma_gym.envs.antagonist:PMAAntagonistEnv",
-             vector_entry_point="pma_gym.envs.antagonist:PMAAntagonistVectorEnv", disable_env_checker=False)
 
 __all__ = ["PMAParams", "__version__"]

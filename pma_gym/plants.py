@@ -1,8 +1,13 @@
 """The table of plants: one row per plant kind, and what each kind does differently.
 
-Code asks the kind (``plant_kind(name)``, ``PLANTS[name]``, ``plant_of_env_id(env_id)``) for its load
-model, its output map and the working range's edge, never compares the kind's name: that is the
-one place where a new plant is described.
+Code asks the kind (``plant_kind(name)``, ``PLANTS[name]``, ``plant_of_env_id(env_id)``) for its
+layout, env ids, load model, output map and the working range's edge, never compares the kind's
+name: that is the one place where a new plant is described.
+
+Every kind is a ``Plant``: its state, action and observation names, its env classes, its named
+scenarios and training sampler, and the capabilities that only some kinds have (``supporting``
+lists the kinds that have one, ``require`` refuses the others by name). ``PlantKind`` is the
+one-muscle kind (the length and joint plants); ``AntagonistKind`` the antagonistic joint.
 """
 
 from __future__ import annotations
@@ -10,7 +15,7 @@ from __future__ import annotations
 import importlib
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -29,9 +34,78 @@ def _angle_range(z_lo: float, z_hi: float, params: PMAParams) -> tuple[float, fl
     return 0.0, alpha_max, f"(0, {alpha_max:.4g}) rad, i.e. lengths in (z_min, z0)"
 
 
+def _imported(path: str) -> Any:
+    module, name = path.split(":")
+    return getattr(importlib.import_module(module), name)
+
+
+class Plant:
+    """What every plant kind answers. Subclasses define the fields below.
+
+    Attributes:
+        name: the key in ``PLANTS``; env_id: the registered Gymnasium id; ``entry_point`` /
+            ``vector_entry_point``: its single and batched env classes.
+        state_names, action_names, obs_names: the state, the action and the observation entries.
+        scenario_module: the module whose ``catalogue(plant)``, ``make_sampler(plant, kwargs)`` and
+            ``evaluation_set(sampler, n, seed)`` give its named scenarios, training sampler and
+            fixed evaluation set.
+        Capabilities (False unless a kind has it; ``supporting`` / ``require`` ask for them):
+        ``one_muscle``: episodes are ``pma_gym.scenarios.Scenario``s of one muscle, for its
+        controllers, observers, sensors and rl-zoo export; ``identifiable``: ``pma-gym excite`` /
+        ``identify`` fit it; ``residual_agents``: agents can learn on top of its nominal flatness
+        controller.
+    """
+
+    name: str
+    env_id: str
+    entry_point: str
+    vector_entry_point: str
+    state_names: ClassVar[tuple[str, ...]] = ()
+    action_names: ClassVar[tuple[str, ...]] = ()
+    obs_names: ClassVar[tuple[str, ...]] = ()
+    scenario_module: ClassVar[str] = ""
+    one_muscle: ClassVar[bool] = False
+    identifiable: ClassVar[bool] = False
+    residual_agents: ClassVar[bool] = False
+
+    @property
+    def action_size(self) -> int:
+        """The number of action entries (valve voltages)."""
+        return len(self.action_names)
+
+    @property
+    def state_size(self) -> int:
+        return len(self.state_names)
+
+    def env_class(self) -> type:
+        """The single-plant env class (``entry_point``), imported on first use."""
+        return _imported(self.entry_point)
+
+    def vector_class(self) -> type:
+        """The batched env class (``vector_entry_point``), imported on first use."""
+        return _imported(self.vector_entry_point)
+
+    def scenarios(self) -> dict[str, Any]:
+        """The kind's named scenarios (name -> what its env's ``scenario`` takes)."""
+        return self._scenario_module().catalogue(self.name)
+
+    def training_sampler(self, kwargs: dict | None = None) -> Any:
+        """What its env's ``scenario`` takes to draw a training episode at each reset (``kwargs``:
+        the YAML ``scenario:`` settings)."""
+        return self._scenario_module().make_sampler(self.name, kwargs)
+
+    def evaluation_set(self, sampler: Any, n: int, seed: int) -> Any:
+        """``n`` episodes drawn once from ``sampler`` (seeded ``seed``), run in turn at each reset."""
+        return self._scenario_module().evaluation_set(sampler, n, seed)
+
+    def _scenario_module(self) -> Any:
+        # named, not imported here: the scenarios import this table
+        return importlib.import_module(self.scenario_module)
+
+
 @dataclass(frozen=True)
-class PlantKind:
-    """What distinguishes one plant kind from the other.
+class PlantKind(Plant):
+    """What distinguishes one one-muscle plant kind from the other.
 
     Attributes:
         name: ``"length"`` (a mass lifted vertically) or ``"joint"`` (the lower link of a joint).
@@ -83,6 +157,17 @@ class PlantKind:
     output_sensor: tuple[float, float]
     scene: str
 
+    state_names: ClassVar[tuple[str, ...]] = ("p", "z", "zdot")
+    action_names: ClassVar[tuple[str, ...]] = ("u",)
+    one_muscle: ClassVar[bool] = True
+    identifiable: ClassVar[bool] = True
+    residual_agents: ClassVar[bool] = True
+
+    obs_names: ClassVar[tuple[str, ...]] = (
+        "pressure", "output", "output_rate", "error", "ref", "ref_d1", "ref_d2", "ref_d3", "last_action",
+    )
+    scenario_module: ClassVar[str] = "pma_gym.scenarios"
+
     @property
     def load_force(self) -> Callable[[Any, PMAParams], Any]:
         """The load force F_load(z, params) of the kind's load model, N."""
@@ -108,13 +193,28 @@ class PlantKind:
         """The length a recording of this plant must stay below: z0 for the joint, else z_upper."""
         return params.z0 if self.straightens else params.z_upper
 
-    def env_class(self) -> type:
-        """The single-plant env class (``entry_point``), imported on first use."""
-        module, name = self.entry_point.split(":")
-        return getattr(importlib.import_module(module), name)
+
+@dataclass(frozen=True)
+class AntagonistKind(Plant):
+    """The antagonistic joint: two muscles on a pulley, two valves (``pma_gym.envs.antagonist``).
+    Its episodes are ``pma_gym.antagonist_runs.Run``s (``pma_gym.scenarios.antagonist``)."""
+
+    name: str
+    env_id: str
+    entry_point: str
+    vector_entry_point: str
+
+    state_names: ClassVar[tuple[str, ...]] = ("theta", "omega", "p1", "p2")
+    action_names: ClassVar[tuple[str, ...]] = ("u1", "u2")
+
+    obs_names: ClassVar[tuple[str, ...]] = (
+        "p1", "p2", "theta", "omega", "theta_ref", "theta_ref_d1", "theta_ref_d2", "theta_ref_d3",
+        "sigma_ref", "sigma_ref_d1", "u1", "u2",
+    )
+    scenario_module: ClassVar[str] = "pma_gym.scenarios.antagonist"
 
 
-PLANTS: dict[str, PlantKind] = {
+PLANTS: dict[str, Plant] = {
     "length": PlantKind(
         "length", "pma_gym/PMALength-v0", "pma_gym.envs:PMALengthEnv",
         "pma_gym.envs.vector:PMALengthVectorEnv", "vertical", (0.065, 0.015, 0.02, 0.1, 1.0, 0.005),
@@ -136,16 +236,35 @@ PLANTS: dict[str, PlantKind] = {
         output_name="angle alpha", axis_label="joint angle [rad]", plot_scale=1.0, plot_unit="rad",
         train_mass=(0.5, 1.0), output_sensor=(2 * np.pi / 4096, 0.0), scene="joint",
     ),
+    "antagonist": AntagonistKind(
+        "antagonist", "pma_gym/PMAAntagonist-v0", "pma_gym.envs.antagonist:PMAAntagonistEnv",
+        "pma_gym.envs.antagonist:PMAAntagonistVectorEnv",
+    ),
 }
 ENV_IDS: dict[str, str] = {kind.env_id: name for name, kind in PLANTS.items()}
-_BY_LOAD: dict[str, PlantKind] = {kind.load: kind for kind in PLANTS.values()}
+_BY_LOAD: dict[str, PlantKind] = {kind.load: kind for kind in PLANTS.values() if isinstance(kind, PlantKind)}
 
 
-def plant_kind(name: str) -> PlantKind:
+def plant_kind(name: str) -> Any:
     """The row of ``PLANTS`` for ``name``, or a ValueError naming the valid kinds."""
     if not isinstance(name, str) or name not in PLANTS:
         raise ValueError(f"plant = {name!r}; valid plants are {sorted(PLANTS)}")
     return PLANTS[name]
+
+
+def supporting(capability: str) -> tuple[str, ...]:
+    """The names of the kinds in ``PLANTS`` that have ``capability`` (a ``Plant`` flag)."""
+    return tuple(name for name, kind in PLANTS.items() if getattr(kind, capability))
+
+
+def require(plant: Any, capability: str, purpose: str) -> Any:
+    """The kind ``plant`` (a name or a ``Plant``) if it has ``capability``; else a ValueError naming
+    the kinds that have it (``purpose``: what needs it, for the message)."""
+    kind = plant if isinstance(plant, Plant) else plant_kind(plant)
+    if not getattr(kind, capability):
+        raise ValueError(f"plant = {kind.name!r} is not supported by {purpose}; "
+                         f"supported plants are {list(supporting(capability))}")
+    return kind
 
 
 def plant_of_load(load: str | PlantKind) -> PlantKind:
@@ -158,7 +277,7 @@ def plant_of_load(load: str | PlantKind) -> PlantKind:
     return _BY_LOAD[load]
 
 
-def plant_of_env_id(env_id: str) -> PlantKind:
+def plant_of_env_id(env_id: str) -> Any:
     """The row of ``PLANTS`` for a registered env id, or a ValueError naming the valid ids."""
     if env_id not in ENV_IDS:
         raise ValueError(f"env id {env_id!r}; valid ids are {sorted(ENV_IDS)}")

@@ -13,10 +13,11 @@ def _help(command: str) -> str:
 
 
 def test_train_residual_help_describes_the_yaml_default_rules():
-    from train.config import ALGOS, ENV_IDS, load_hyperparams
+    from train.config import ALGOS, RESIDUAL_ENV_IDS, load_hyperparams
 
     text = _help("train")
-    rules = {(a, e): load_hyperparams(a, e, residual=True)["residual"] for a in ALGOS for e in ENV_IDS}
+    rules = {(a, e): load_hyperparams(a, e, residual=True)["residual"]
+             for a in ALGOS for e in RESIDUAL_ENV_IDS}
     blend = [k for k, r in rules.items() if r.get("basis") is not None]
     assert blend == [("ppo", "pma_gym/PMAJoint-v0")]  # the one blend, as the help says
     assert "PPO on PMAJoint-v0 learns a weight in [0, 1] that blends" in text

@@ -15,7 +15,8 @@ pytest.importorskip("rl_zoo3")
 
 import pma_gym  # noqa: E402,F401
 from train import zoo  # noqa: E402
-from train.config import ALGOS, ENV_IDS  # noqa: E402
+from train.config import ALGOS  # noqa: E402
+from train.zoo import ENV_IDS  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 

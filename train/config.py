@@ -21,6 +21,8 @@ from pma_gym.validation import check_choice
 HYPERPARAMS = Path(__file__).resolve().parent / "hyperparams"
 ALGOS = ("ppo", "sac", "td3", "recurrentppo", "tqc", "crossq")  # train.algos.CLASSES
 ENV_IDS = tuple(sorted(plants.ENV_IDS))
+#: the env ids whose plant takes residual agents (on its nominal flatness controller)
+RESIDUAL_ENV_IDS = tuple(sorted(plants.PLANTS[name].env_id for name in plants.supporting("residual_agents")))
 PIPELINE_KEYS = (
     "n_timesteps", "policy", "n_envs", "normalize", "control_period", "env_kwargs", "scenario",
     "residual", "residual_overrides", "eval_episodes", "eval_freq", "eval_seed", "checkpoint_freq",
@@ -60,6 +62,8 @@ def load_hyperparams(
     """The resolved hyperparameters of ``algo`` on ``env_id`` (YAML, then residual, then overrides)."""
     check_choice("algo", algo, ALGOS)
     check_choice("env", env_id, ENV_IDS)
+    if residual:
+        plants.require(plants.plant_of_env_id(env_id), "residual_agents", "residual agents (--residual)")
     text = (HYPERPARAMS / f"{algo}.yml").read_text()
     table = yaml.safe_load(text) or {}
     if env_id not in table:

@@ -31,10 +31,13 @@ from typing import Any
 import gymnasium as gym
 import yaml
 
+from pma_gym import plants
 from pma_gym.validation import steps_per_period
-from train.config import ALGOS, ENV_IDS, HYPERPARAMS, load_hyperparams, split
+from train.config import ALGOS, HYPERPARAMS, load_hyperparams, split
 
 ZOO = HYPERPARAMS / "zoo"
+#: the env ids written for rl-zoo3: the plants whose episodes ``TrainingScenarios`` draws
+ENV_IDS = tuple(sorted(plants.PLANTS[name].env_id for name in plants.supporting("one_muscle")))
 SIM_DT = 1e-3
 DROPPED = ("eval_episodes", "eval_freq", "eval_seed", "checkpoint_freq", "control_period", "scenario",
            "residual", "residual_overrides", "vec_env")

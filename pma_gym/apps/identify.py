@@ -18,6 +18,7 @@ import numpy as np
 
 
 def register(subparsers) -> None:
+    from pma_gym.plants import supporting
     from pma_gym.sysid.excitation import KINDS
     from pma_gym.sysid.fit import FITTABLE
 
@@ -30,7 +31,7 @@ def register(subparsers) -> None:
     ex.add_argument("--duration", type=float, default=10.0, help="length [s] (default 10)")
     ex.add_argument("--dt", type=float, default=1e-3, help="sample time [s] (default 0.001)")
     ex.add_argument("--seed", type=int, default=0)
-    ex.add_argument("--plant", choices=("length", "joint"), default="length")
+    ex.add_argument("--plant", choices=supporting("identifiable"), default="length")
     ex.add_argument("--out", default="out/identify/excitation.csv",
                     help="CSV to write (default out/identify/excitation.csv)")
     ex.add_argument("--simulate", action="store_true",
@@ -48,7 +49,7 @@ def register(subparsers) -> None:
     idf = subparsers.add_parser("identify", help="fit plant parameters to a recorded CSV",
                                 description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     idf.add_argument("data", help="CSV with columns t, u, p and z (length) or alpha (joint)")
-    idf.add_argument("--plant", choices=("length", "joint"), default="length")
+    idf.add_argument("--plant", choices=supporting("identifiable"), default="length")
     idf.add_argument("--fit", default="c,chi,K,C,F_thr",
                      help=f"comma-separated parameters to fit, from {','.join(FITTABLE)} "
                           "(default c,chi,K,C,F_thr)")

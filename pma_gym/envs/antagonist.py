@@ -10,8 +10,7 @@ envs = gym.make_vec("pma_gym/PMAAntagonist-v0", num_envs=256, vectorization_mode
                     scenario="random")
 ```
 
-The plant is not in ``pma_gym.plants.PLANTS`` (the one-muscle core assumes the state p, z, zdot
-and one valve); it joins that table when the core is generic over the state layout.
+The plant is the ``"antagonist"`` row of ``pma_gym.plants.PLANTS`` (an ``AntagonistKind``).
 """
 
 from __future__ import annotations

@@ -7,9 +7,8 @@ N = 1 view. Each plant follows a ``Run`` of ``pma_gym.antagonist_runs`` (a catal
 with the pressures of the flat parametrisation (J16), and meets the run's parameter steps at their
 times, as ``antagonist_runs.simulate`` does, so that a controller sees the same plant in both.
 
-This plant is not (yet) an entry of ``pma_gym.plants.PLANTS``: that table's core assumes the
-one-muscle state (p, z, zdot) and one valve. It joins the table when the core is generic over
-the state layout.
+The plant is the ``"antagonist"`` row of ``pma_gym.plants.PLANTS``; its state layout and action
+size come from there.
 """
 
 from __future__ import annotations
@@ -36,12 +35,12 @@ from pma_gym.model import antagonist as ant
 from pma_gym.model import fast_antagonist
 from pma_gym.model.valve import VALVES
 from pma_gym.params import PMAParams
-from pma_gym.scenarios.antagonist import ANTAGONIST_RUNS, sample_run
+from pma_gym.plants import AntagonistKind
+from pma_gym.scenarios.antagonist import ANTAGONIST_RUNS, RunSampler, TrainingRuns
 from pma_gym.validation import check_choice, check_nonnegative, check_positive
 
 #: the observation entries, in order (scaling in ``PMAAntagonistEnv``'s docstring)
-OBS_NAMES = ("p1", "p2", "theta", "omega", "theta_ref", "theta_ref_d1", "theta_ref_d2", "theta_ref_d3",
-             "sigma_ref", "sigma_ref_d1", "u1", "u2")
+OBS_NAMES = AntagonistKind.obs_names
 #: angle [rad] and its first three derivatives' scales: the working range (about 1.5 rad) lands in [-1, 1]
 ANGLE_SCALES = (1.5, 5.0, 50.0, 500.0)
 SIGMA_RATE_SCALE = 2e6  # Pa/s of p1 + p2: a 1 bar mean-pressure change over 0.3 s peaks near 0.7e6
@@ -56,17 +55,20 @@ _THESIS_LAW_REFUSED = (
 )
 
 
-def resolve_run(scenario: Any) -> Run | str:
-    """A ``Run``, a catalogue name's ``Run``, or ``"random"`` (the training sampler); else a
-    ``ValueError`` listing the valid names."""
+def resolve_run(scenario: Any) -> Run | RunSampler:
+    """A ``Run``, a catalogue name's ``Run``, a ``RunSampler`` or for ``"random"`` the training
+    sampler (``TrainingRuns``); else a ``ValueError`` listing the valid names."""
     if scenario is None:
         scenario = DEFAULT_SCENARIO
-    if isinstance(scenario, Run) or scenario == RANDOM:
+    if isinstance(scenario, (Run, RunSampler)):
         return scenario
+    if isinstance(scenario, str) and scenario == RANDOM:
+        return TrainingRuns()
     if isinstance(scenario, str) and scenario in ANTAGONIST_RUNS:
         return ANTAGONIST_RUNS[scenario]
     raise ValueError(f"scenario = {scenario!r} is not allowed; valid are a pma_gym.antagonist_runs.Run, "
-                     f"{RANDOM!r} (the training sampler) or one of {list(ANTAGONIST_RUNS)}")
+                     f"a pma_gym.scenarios.antagonist.RunSampler, {RANDOM!r} (the training sampler) "
+                     f"or one of {list(ANTAGONIST_RUNS)}")
 
 
 def check_settings(valve: Any, force_law: Any, friction: Any) -> None:
@@ -150,7 +152,7 @@ class AntagonistEngine:
         base = {"params": self.base_params, "joint": self.base_joint}  # the sampler's feasibility check
         for j, i in enumerate(ix):
             src = resolve_run(scenarios[j])
-            run = src if src != RANDOM else sample_run(rngs[j], **base)
+            run = src if isinstance(src, Run) else src.sample(rngs[j], **base)
             self.runs[i] = run
             self.names[i] = run.name
             self.theta_ref.set(int(i), run.theta)

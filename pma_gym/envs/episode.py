@@ -14,7 +14,7 @@ from pma_gym.model.friction import FRICTIONS as FRICTION_LAWS
 from pma_gym.model.muscle import ForceLaw, resolve_force_law
 from pma_gym.model.plant import Plant
 from pma_gym.params import PMAParams
-from pma_gym.plants import PlantKind, plant_kind
+from pma_gym.plants import PlantKind, require
 from pma_gym.scenarios import DEFAULT_SCENARIOS, Scenario, ScenarioSampler, check_initial_length, get_scenario
 from pma_gym.validation import check_positive
 
@@ -50,7 +50,9 @@ class EnvSettings:
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
-        set_(self, "kind", self.plant if isinstance(self.plant, PlantKind) else plant_kind(self.plant))
+        kind = self.plant if isinstance(self.plant, PlantKind) else require(self.plant, "one_muscle",
+                                                                            "PMAEnv")
+        set_(self, "kind", kind)
         set_(self, "plant", self.kind.name)
         set_(self, "law", resolve_force_law(self.force_law))
         set_(self, "dt", check_positive("dt", self.dt))

@@ -25,6 +25,7 @@ import numpy as np
 
 from pma_gym.model.friction import karnopp_stuck
 from pma_gym.model.plant import net_force, slip_acceleration
+from pma_gym.plants import PlantKind
 
 #: termination reason of each code; 0 = the episode runs on
 REASONS: tuple[str | None, ...] = (
@@ -40,9 +41,7 @@ REACH = 0.01
 # (``pma_gym.plants``). The working range and the thesis references land in about [-1, 1].
 P_CENTRE, P_SPAN = 3.0e5, 2.0e5  # Pa
 OBS_BOUND = 10.0
-OBS_NAMES = (
-    "pressure", "output", "output_rate", "error", "ref", "ref_d1", "ref_d2", "ref_d3", "last_action",
-)
+OBS_NAMES = PlantKind.obs_names  # the observation entries of one muscle, in order
 
 
 

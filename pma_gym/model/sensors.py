@@ -100,9 +100,9 @@ class Sensors:
     @classmethod
     def realistic(cls, plant: str = "length") -> Sensors:
         """The rig of the module docstring: SPAU pressure transmitter, 12 bit length or angle sensor."""
-        from pma_gym.plants import plant_kind  # the table imports the model
+        from pma_gym.plants import require  # the table imports the model
 
-        res, noise = plant_kind(plant).output_sensor
+        res, noise = require(plant, "one_muscle", "Sensors.realistic").output_sensor
         return cls(length_noise=noise, length_resolution=res, pressure_noise=3000.0,
                    pressure_offset=15000.0, pressure_resolution=10e5 / 4096, delay=2, velocity=False)
 

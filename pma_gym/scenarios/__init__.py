@@ -50,6 +50,16 @@ DEFAULT_SCENARIOS = {
 }
 
 
+def catalogue(plant: str) -> dict[str, Scenario]:
+    """The named scenarios (thesis and physical) of the plant kind ``plant``."""
+    return {k: s for k, s in {**THESIS_SCENARIOS, **PHYSICAL_SCENARIOS}.items() if s.plant == plant}
+
+
+def evaluation_set(sampler: ScenarioSampler, n: int, seed: int) -> FixedScenarioSet:
+    """``n`` scenarios drawn once from ``sampler`` (``eval_scenarios``), run in turn at each reset."""
+    return FixedScenarioSet(eval_scenarios(sampler, n, seed))
+
+
 def get_scenario(scenario: Any, plant: str) -> Scenario | ScenarioSampler:
     """Resolve a scenario name, ``Scenario`` or ``ScenarioSampler`` for the given plant kind."""
     scenario = resolve(scenario, SCENARIOS, (Scenario, ScenarioSampler),
@@ -67,6 +77,7 @@ __all__ = [
     "JOINT_NOMINAL", "JOINT_SINE", "LENGTH_SINE", "NOMINAL", "PLANTS",
     "REFERENCE_RANGE", "SCENARIOS", "SCHEDULABLE", "THESIS_SCENARIOS", "Z_SET", "Constant",
     "FixedScenarioSet", "HoldableRandomScenario", "Mismatch", "ParamStep", "RandomScenario", "Scenario",
-    "ScenarioSampler", "StickySteps", "check_initial_length", "eval_scenarios", "get_scenario",
+    "ScenarioSampler", "StickySteps", "catalogue", "check_initial_length", "eval_scenarios",
+    "evaluation_set", "get_scenario",
     "holding_pressure", "make_sampler", "nominal_params",
 ]

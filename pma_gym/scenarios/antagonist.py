@@ -10,6 +10,8 @@ the steps.
 
 ``sample_run`` draws a training run (random references, co-contraction and parameter steps) from
 a numpy Generator; its ranges are ``SAMPLER_RANGES`` and it never gives a catalogue run.
+``TrainingRuns`` is that sampler as an env's ``scenario`` (a new run at each reset);
+``FixedRuns`` a fixed evaluation set drawn from it once, run in turn.
 """
 
 from __future__ import annotations
@@ -154,4 +156,67 @@ def sample_run(rng: np.random.Generator, duration: float = 4.0, params: PMAParam
     raise ValueError(f"no feasible run in {tries} draws; widen the supply pressure or narrow SAMPLER_RANGES")
 
 
-__all__ = ["ANTAGONIST_RUNS", "SAMPLER_RANGES", "antagonist_run", "sample_run"]
+class RunSampler:
+    """What the antagonist env's ``scenario`` may be besides a ``Run``: a run drawn at each reset
+    (``params`` / ``joint``: the env's base parameters, for the feasibility check)."""
+
+    name = "sampler"
+
+    def sample(self, rng: np.random.Generator, params: PMAParams | None = None,
+               joint: ant.AntagonistParams | None = None) -> Run:
+        raise NotImplementedError
+
+
+class TrainingRuns(RunSampler):
+    """``sample_run`` at each reset: the training sampler (runs of ``duration`` seconds)."""
+
+    name = "random"
+
+    def __init__(self, duration: float = 4.0) -> None:
+        self.duration = duration
+
+    def sample(self, rng: np.random.Generator, params: PMAParams | None = None,
+               joint: ant.AntagonistParams | None = None) -> Run:
+        return sample_run(rng, self.duration, params, joint)
+
+
+class FixedRuns(RunSampler):
+    """``runs[0], runs[1], ...`` in turn at each reset (a fixed evaluation set)."""
+
+    name = "fixed-set"
+
+    def __init__(self, runs: list[Run]) -> None:
+        if not runs or not all(isinstance(r, Run) for r in runs):
+            raise ValueError(f"FixedRuns needs a non-empty list of Runs, got {runs!r}")
+        self.scenarios, self._i = list(runs), 0
+
+    @classmethod
+    def drawn(cls, sampler: RunSampler, n: int, seed: int, name: str = "eval") -> FixedRuns:
+        """``n`` runs drawn once from ``sampler`` with a generator seeded by ``seed``, renamed."""
+        rng = np.random.default_rng(seed)
+        return cls([dataclasses.replace(sampler.sample(rng), name=f"{name}-{i}") for i in range(n)])
+
+    def sample(self, rng: np.random.Generator, params: PMAParams | None = None,
+               joint: ant.AntagonistParams | None = None) -> Run:
+        run = self.scenarios[self._i % len(self.scenarios)]
+        self._i += 1
+        return run
+
+
+def catalogue(plant: str = "antagonist") -> dict[str, Run]:
+    """The named runs (``ANTAGONIST_RUNS``); ``plant`` for the table of kinds' common call."""
+    return dict(ANTAGONIST_RUNS)
+
+
+def make_sampler(plant: str = "antagonist", kwargs: dict | None = None) -> TrainingRuns:
+    """The training sampler with ``kwargs`` (``duration``; YAML ``scenario:``)."""
+    return TrainingRuns(**(kwargs or {}))
+
+
+def evaluation_set(sampler: RunSampler, n: int, seed: int) -> FixedRuns:
+    """``n`` runs drawn once from ``sampler`` (``FixedRuns.drawn``), run in turn at each reset."""
+    return FixedRuns.drawn(sampler, n, seed)
+
+
+__all__ = ["ANTAGONIST_RUNS", "SAMPLER_RANGES", "FixedRuns", "RunSampler", "TrainingRuns", "antagonist_run",
+           "catalogue", "evaluation_set", "make_sampler", "sample_run"]

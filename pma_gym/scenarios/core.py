@@ -16,7 +16,7 @@ import numpy as np
 from pma_gym.model.muscle import FORCE_LAWS, resolve_force_law
 from pma_gym.model.plant import equilibrium_pressure
 from pma_gym.params import PARAM_NAMES, PMAParams
-from pma_gym.plants import PLANTS
+from pma_gym.plants import PLANTS, supporting
 from pma_gym.references import Reference
 from pma_gym.validation import is_number
 
@@ -77,8 +77,9 @@ class Scenario:
     force_law: str = "thesis"
 
     def __post_init__(self) -> None:
-        if self.plant not in PLANTS:
-            raise ValueError(f"Scenario.plant = {self.plant!r}; valid plants are {list(PLANTS)}")
+        valid = supporting("one_muscle")
+        if self.plant not in valid:
+            raise ValueError(f"Scenario.plant = {self.plant!r}; valid plants are {list(valid)}")
         if not (is_number(self.duration) and np.isfinite(self.duration) and self.duration > 0):
             raise ValueError(f"Scenario.duration = {self.duration!r} s must be positive")
         if not isinstance(self.reference, Reference):

@@ -19,7 +19,7 @@ import numpy as np
 from pma_gym.model import fast
 from pma_gym.model.plant import Plant
 from pma_gym.params import ATM, PMAParams
-from pma_gym.plants import PLANTS, plant_kind
+from pma_gym.plants import plant_kind, supporting
 from pma_gym.references import SmoothTerms, check_sine_ranges, random_smooth_terms, smooth_draws
 from pma_gym.scenarios.core import ParamStep, Scenario, ScenarioSampler, check_initial_length
 from pma_gym.validation import is_number
@@ -52,8 +52,9 @@ class RandomScenario(ScenarioSampler):
     sine_frequency: tuple[float, float] = (0.25, 1.0)
 
     def __post_init__(self) -> None:
-        if self.plant not in PLANTS:
-            raise ValueError(f"RandomScenario.plant = {self.plant!r}; valid plants are {list(PLANTS)}")
+        valid = supporting("one_muscle")
+        if self.plant not in valid:
+            raise ValueError(f"RandomScenario.plant = {self.plant!r}; valid plants are {list(valid)}")
         if not (is_number(self.duration) and np.isfinite(self.duration) and self.duration > 0):
             raise ValueError(f"RandomScenario.duration = {self.duration!r} s must be positive and finite")
         if isinstance(self.max_steps, bool) or not isinstance(self.max_steps, (int, np.integer)) \

@@ -16,7 +16,7 @@ from pma_gym.envs.backend import select_backend
 from pma_gym.model import fast
 from pma_gym.model.plant import Plant
 from pma_gym.params import PMAParams
-from pma_gym.plants import plant_kind
+from pma_gym.plants import plant_kind, require
 
 
 def param_table(param_sets: list[PMAParams]) -> np.ndarray:
@@ -75,7 +75,7 @@ def simulate_windows(
         that leaves the model's working range keeps integrating; its values may turn non-finite
         (callers treat that as a bad fit, never as data).
     """
-    plant_kind(plant)  # a ValueError naming the valid plants
+    require(plant, "identifiable", "identification")  # a ValueError naming the supported plants
     if friction not in ("karnopp", "viscous"):
         raise ValueError(f"friction = {friction!r}; valid names are ['karnopp', 'viscous']")
     step = _stepper(plant, select_backend(backend))
