@@ -26,46 +26,20 @@ from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from pma_gym.envs.antagonist_engine import OBS_NAMES, AntagonistEngine, check_state, resolve_run
-from pma_gym.envs.base import check_seed
+from pma_gym.envs.antagonist_engine import AntagonistEngine, check_state, resolve_run
+from pma_gym.envs.engine import check_actions, check_options, check_seed, one_action, per_env, spread_seeds
 from pma_gym.envs.rules import OBS_BOUND
+from pma_gym.plants import PLANTS
 from pma_gym.validation import check_positive
 
-_OPTIONS = ("scenario", "state")
+KIND = PLANTS["antagonist"]
+_AUTORESET = {"next_step": AutoresetMode.NEXT_STEP, "same_step": AutoresetMode.SAME_STEP}
 
 
 def _spaces(u_max: float) -> tuple[spaces.Box, spaces.Box]:
-    """(action, observation) spaces of one plant: two voltages, ``len(OBS_NAMES)`` scaled entries."""
-    return (spaces.Box(-u_max, u_max, (2,), dtype=np.float32),
-            spaces.Box(-OBS_BOUND, OBS_BOUND, (len(OBS_NAMES),), dtype=np.float32))
-
-
-def _voltages(action: Any, n: int, u_max: float) -> np.ndarray:
-    """The actions as (n, 2) voltages, clipped into [-u_max, u_max]; a wrong shape or a non-finite
-    value is a ``ValueError`` naming it."""
-    try:
-        a = np.asarray(action, dtype=float)
-    except (TypeError, ValueError):
-        a = np.empty(0)
-    allowed = f"two finite voltages per env (shape ({n}, 2){' or (2,)' if n == 1 else ''}) in " \
-              f"[-{u_max:g}, {u_max:g}] V (out-of-range values are clipped)"
-    if a.size != 2 * n:
-        raise ValueError(f"action {action!r} of shape {np.shape(action)} is not allowed; "
-                         f"it must be {allowed}")
-    a = a.reshape(n, 2)
-    if not np.all(np.isfinite(a)):
-        bad = a[~np.isfinite(a)]
-        raise ValueError(f"action {action!r} holds the non-finite value(s) {bad.tolist()}; "
-                         f"it must be {allowed}")
-    return np.clip(a, -u_max, u_max)
-
-
-def _check_options(options: dict | None) -> dict:
-    options = dict(options or {})
-    unknown = sorted(set(options) - set(_OPTIONS))
-    if unknown:
-        raise ValueError(f"unknown reset option(s) {unknown}; valid are {list(_OPTIONS)}")
-    return options
+    """(action, observation) spaces of one plant: the kind's voltages and scaled observation entries."""
+    return (spaces.Box(-u_max, u_max, (KIND.action_size,), dtype=np.float32),
+            spaces.Box(-OBS_BOUND, OBS_BOUND, (len(KIND.obs_names),), dtype=np.float32))
 
 
 def _scalars(params: Any) -> Any:
@@ -80,16 +54,20 @@ class PMAAntagonistVectorEnv(VectorEnv):
 
     Args:
         num_envs: number of plants N.
-        scenario: one scenario (catalogue name, ``"random"`` or a ``Run``) for all envs, or N of them.
-        autoreset_mode: ``"next_step"`` only (as ``SyncVectorEnv``'s default): an env that ended
-            resets on the next step, which returns its reset observation, reward 0 and no end.
+        scenario: one scenario (catalogue name, ``"random"``, a ``Run`` or a ``RunSampler``) for all
+            envs, or N of them.
+        autoreset_mode: ``"next_step"`` (as ``SyncVectorEnv``'s default): an env that ended resets
+            on the next step, which returns its reset observation, reward 0 and no end; or
+            ``"same_step"``: it resets in the step that ended it, which returns its reset
+            observation with ``info["final_obs"]`` / ``info["final_info"]`` (for SB3).
         **kwargs: the single env's plant and reward arguments (valve, force_law, friction, dt,
             substeps, u_max, params, joint, weights, scales, termination_penalty, backend).
 
     ``reset(seed=s)`` seeds env i with ``s + i``, so env i reproduces a single env reset with seed
     ``s + i``; ``options`` as the single env's, where ``scenario`` and ``state`` may also be lists
-    with one entry per env. ``info`` is a dict of arrays over the envs with gymnasium's ``_key``
-    masks; ``termination_reason`` is present (masked) only where an env ended early.
+    with one entry per env, and ``reset_mask`` (a bool array) resets only those envs. ``info`` is
+    a dict of arrays over the envs with gymnasium's ``_key`` masks; ``termination_reason`` is
+    present (masked) only where an env ended early.
     """
 
     def __init__(self, num_envs: int = 1, scenario: Any = None,
@@ -101,12 +79,15 @@ class PMAAntagonistVectorEnv(VectorEnv):
         if max_episode_steps is not None:
             raise ValueError(f"max_episode_steps = {max_episode_steps!r}: each episode ends at its run's "
                              "duration; give a Run of the duration you want")
-        if autoreset_mode not in (AutoresetMode.NEXT_STEP, "next_step"):
-            raise ValueError(f"autoreset_mode = {autoreset_mode!r} is not allowed; only 'next_step' is")
+        mode = _AUTORESET.get(autoreset_mode, autoreset_mode)  # type: ignore[call-overload]
+        if mode not in _AUTORESET.values():
+            raise ValueError(f"autoreset_mode = {autoreset_mode!r} is not allowed; "
+                             f"valid are {list(_AUTORESET)}")
+        self.autoreset_mode = mode
         self.engine = AntagonistEngine(n, **kwargs)
-        self._scenarios = [resolve_run(s) for s in self._per_env(scenario, "scenario")]
+        self._scenarios = [resolve_run(s) for s in per_env(scenario, n, "scenario")]
         self.num_envs, self.render_mode, self.u_max = n, None, self.engine.u_max
-        self.metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": []}
+        self.metadata = {"autoreset_mode": self.autoreset_mode, "render_modes": []}
         self.single_action_space, self.single_observation_space = _spaces(self.u_max)
         self.action_space = batch_space(self.single_action_space, n)
         self.observation_space = batch_space(self.single_observation_space, n)
@@ -114,36 +95,24 @@ class PMAAntagonistVectorEnv(VectorEnv):
         self._autoreset = np.zeros(n, dtype=bool)
         self._started = False
 
-    def _per_env(self, value: Any, name: str) -> list[Any]:
-        """One entry per env: a list of N, or the same value for all (a state of four numbers)."""
-        n = self.engine.n
-        one_state = name == "state" and np.ndim(value) == 1
-        if isinstance(value, (list, tuple, np.ndarray)) and not one_state:
-            if len(value) != n:
-                raise ValueError(f"{name} has {len(value)} entries; it must have num_envs = {n}")
-            return list(value)
-        return [value] * n
-
     def reset(self, *, seed: int | Sequence[int | None] | None = None, options: dict | None = None):
-        options, n = _check_options(options), self.engine.n
-        if isinstance(seed, (list, tuple, np.ndarray)):
-            seeds = [check_seed(s) for s in seed]
-            if len(seeds) != n:
-                raise ValueError(f"seed has {len(seeds)} entries; it must be an int, None or num_envs = {n}")
-        else:
-            first = check_seed(seed)
-            seeds = [None if first is None else first + i for i in range(n)]
-        for i, s in enumerate(seeds):
-            if s is not None or self._rngs[i] is None:
-                self._rngs[i], _ = seeding.np_random(s)
+        n = self.engine.n
+        mask, options = check_options(options, n, batched=True, state_names=KIND.state_names)
+        seeds = spread_seeds(seed, n)
+        if mask is not None and not self._started:
+            raise ValueError("options['reset_mask'] needs a full reset first")
+        ix = np.arange(n) if mask is None else np.flatnonzero(mask)
+        for i in ix:
+            if seeds[i] is not None or self._rngs[i] is None:
+                self._rngs[i], _ = seeding.np_random(seeds[i])
         scenarios = self._scenarios
         if "scenario" in options:
-            scenarios = [resolve_run(s) for s in self._per_env(options["scenario"], "scenario")]
+            scenarios = [resolve_run(s) for s in options["scenario"]]
         states = None
         if options.get("state") is not None:
-            states = [check_state(s) for s in self._per_env(options["state"], "state")]
-        self.engine.reset(np.arange(n), scenarios, self._rngs, states)
-        self._autoreset[:] = False
+            states = [check_state(options["state"][i]) for i in ix]
+        self.engine.reset(ix, [scenarios[i] for i in ix], [self._rngs[i] for i in ix], states)
+        self._autoreset[ix] = False
         self._started = True
         return self.engine.observation(), self._info(np.zeros(n, dtype=np.int64))
 
@@ -151,7 +120,7 @@ class PMAAntagonistVectorEnv(VectorEnv):
         if not self._started:
             raise RuntimeError("call reset() before step()")
         eng = self.engine
-        u = _voltages(actions, eng.n, self.u_max)
+        u = check_actions(actions, eng.n, self.u_max, size=KIND.action_size)
         resetting = self._autoreset.copy()
         if resetting.any():
             rows = np.flatnonzero(resetting)
@@ -161,7 +130,31 @@ class PMAAntagonistVectorEnv(VectorEnv):
         terminated = code > 0
         truncated = eng.truncated() & ~terminated & ~resetting
         self._autoreset = terminated | truncated
+        if self.autoreset_mode == AutoresetMode.SAME_STEP:
+            return self._same_step(reward, terminated, truncated, code)
         return eng.observation(), reward, terminated, truncated, self._info(code)
+
+    def _same_step(self, reward: np.ndarray, terminated: np.ndarray, truncated: np.ndarray,
+                   code: np.ndarray) -> tuple:
+        """The step's results where the envs that ended reset at once: their final observation and
+        info go into ``info["final_obs"]`` / ``info["final_info"]`` (masked ``_final_obs``)."""
+        eng, ended = self.engine, self._autoreset.copy()
+        if not ended.any():
+            return eng.observation(), reward, terminated, truncated, self._info(code)
+        final_obs, final_info = eng.observation(), self._info(code)
+        rows = np.flatnonzero(ended)
+        eng.reset(rows, [self._scenarios[i] for i in rows], [self._rngs[i] for i in rows])
+        self._autoreset[:] = False
+        info = self._info(np.zeros(eng.n, dtype=np.int64))  # the reset envs' start, the others' step
+        info.update(final_obs=final_obs, _final_obs=ended, final_info=final_info, _final_info=ended)
+        return eng.observation(), reward, terminated, truncated, info
+
+    def get_attr(self, name: str) -> tuple:
+        """A setting of every env (``dt``, ``substeps``, ``u_max``, ``valve``, ``backend``), as
+        ``SyncVectorEnv.get_attr``."""
+        if name not in ("dt", "substeps", "u_max", "valve", "backend"):
+            raise AttributeError(f"the batched antagonist env has no per-env attribute {name!r}")
+        return tuple(getattr(self.engine, name) for _ in range(self.num_envs))
 
     def _info(self, code: np.ndarray) -> dict[str, Any]:
         info = self.engine.info(code)
@@ -270,7 +263,7 @@ class PMAAntagonistEnv(gym.Env):
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=check_seed(seed))
-        options = _check_options(options)
+        _, options = check_options(options, 1, batched=False, state_names=KIND.state_names)
         scenario = resolve_run(options["scenario"]) if "scenario" in options else self._scenario
         state = options.get("state")
         self.engine.reset(np.array([0]), [scenario], [self.np_random],
@@ -281,7 +274,8 @@ class PMAAntagonistEnv(gym.Env):
     def step(self, action: Any):
         if not self._started:
             raise RuntimeError("call reset() before step()")
-        reward, code = self.engine.step(_voltages(action, 1, self.u_max), np.ones(1, dtype=bool))
+        u = one_action(action, self.u_max, KIND.action_size)[None]
+        reward, code = self.engine.step(u, np.ones(1, dtype=bool))
         terminated = bool(code[0] > 0)
         truncated = bool(self.engine.truncated()[0]) and not terminated
         obs, info = self.engine.observation()[0], self._info(code)

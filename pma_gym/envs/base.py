@@ -17,22 +17,13 @@ from gymnasium import spaces
 
 from pma_gym.envs import rules
 from pma_gym.envs.backend import select_backend, stepper
-from pma_gym.envs.engine import ParamTable, check_options, one_action, step_info
+from pma_gym.envs.engine import ParamTable, check_options, check_seed, one_action, step_info
 from pma_gym.envs.episode import EnvSettings, pick_scenario, start_episode
 from pma_gym.params import PMAParams
 from pma_gym.plants import PLANTS, PlantKind
 from pma_gym.scenarios import Scenario, get_scenario
 
 OBS_NAMES = rules.OBS_NAMES
-
-
-def check_seed(seed: Any) -> int | None:
-    """``seed`` as an int, or None; anything else (a bool, a float, a negative number) is refused."""
-    if seed is None:
-        return None
-    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-        raise ValueError(f"seed = {seed!r} is not allowed; it must be None or an integer >= 0")
-    return int(seed)
 
 
 class KindName:

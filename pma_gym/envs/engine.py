@@ -19,6 +19,7 @@ from pma_gym.params import PARAM_NAMES, PMAParams
 from pma_gym.plants import PlantKind
 
 RESET_OPTIONS = ("scenario", "state")
+ONE_MUSCLE_STATE = ("p", "z", "zdot")  # the state names ``options['state']`` takes by default
 GEOMETRY = [fast.PAR_FIELDS.index("L"), fast.PAR_FIELDS.index("z0")]  # what maps references
 
 
@@ -27,10 +28,35 @@ def readonly(a: np.ndarray) -> np.ndarray:
     return a
 
 
-def check_options(options: Any, n: int, batched: bool) -> tuple[np.ndarray | None, dict]:
+def check_seed(seed: Any) -> int | None:
+    """``seed`` as an int, or None; anything else (a bool, a float, a negative number) is refused."""
+    if seed is None:
+        return None
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise ValueError(f"seed = {seed!r} is not allowed; it must be None or an integer >= 0")
+    return int(seed)
+
+
+def spread_seeds(seed: Any, n: int) -> list[int | None]:
+    """The seeds of n envs from a batched reset's ``seed``: env i gets ``seed + i`` for an int (as
+    gymnasium's vector envs), all None for None, or the entries of a sequence of n."""
+    if seed is None or isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
+        first = check_seed(seed)
+        return [None if first is None else first + i for i in range(n)]
+    if isinstance(seed, (list, tuple, np.ndarray)):
+        seeds = [check_seed(s) for s in seed]
+        if len(seeds) != n:
+            raise ValueError(f"seed has {len(seeds)} entries; it must be an int, None or num_envs = {n}")
+        return seeds
+    raise ValueError(f"seed = {seed!r} is not allowed; it must be None, an integer >= 0 or a "
+                     f"sequence of {n} of them")
+
+
+def check_options(options: Any, n: int, batched: bool,
+                  state_names: tuple[str, ...] = ONE_MUSCLE_STATE) -> tuple[np.ndarray | None, dict]:
     """Reset ``options`` checked: (``reset_mask`` or None, the options). The batched env also takes
-    ``reset_mask``, and its ``scenario`` and ``state`` come back as one entry per plant; the single
-    env's come back as given (its ``state`` is checked by ``start_episode``)."""
+    ``reset_mask``, and its ``scenario`` and ``state`` (``state_names``: the kind's state) come
+    back as one entry per plant; the single env's come back as given (its env checks ``state``)."""
     if options is not None and not isinstance(options, dict):
         raise ValueError(f"reset options = {options!r} must be a dict or None")
     options = dict(options or {})
@@ -42,7 +68,7 @@ def check_options(options: Any, n: int, batched: bool) -> tuple[np.ndarray | Non
     if batched and "scenario" in options:
         options["scenario"] = per_env(options["scenario"], n, "options['scenario']")
     if batched and "state" in options:
-        options["state"] = _states(options["state"], n)
+        options["state"] = _states(options["state"], n, state_names)
     if mask is not None:
         mask = np.asarray(mask)
         if mask.dtype != np.bool_ or mask.shape != (n,) or not mask.any():
@@ -60,49 +86,60 @@ def per_env(value: Any, n: int, name: str) -> list[Any]:
     return [value] * n
 
 
-def _states(st: Any, n: int) -> list[tuple]:
+def _states(st: Any, n: int, names: tuple[str, ...] = ONE_MUSCLE_STATE) -> list[tuple]:
     try:
         arr = np.asarray(st, dtype=float)
     except (TypeError, ValueError):
         arr = np.empty(0)
-    if arr.shape == (3,):
+    k = len(names)
+    if arr.shape == (k,):
         return [tuple(arr)] * n
-    if arr.shape == (n, 3):
+    if arr.shape == (n, k):
         return [tuple(row) for row in arr]
-    raise ValueError(f"options['state'] = {st!r} must be (p, z, zdot) or one per env, shape ({n}, 3)")
+    raise ValueError(f"options['state'] = {st!r} must be ({', '.join(names)}) or one per env, "
+                     f"shape ({n}, {k})")
 
 
-def check_actions(actions: Any, n: int, u_max: float, batched: bool = True) -> np.ndarray:
-    """The n voltages of ``actions`` clipped to [-u_max, u_max]; ValueError naming the non-finite
-    ones, or a wrong number of them."""
+def check_actions(actions: Any, n: int, u_max: float, batched: bool = True, size: int = 1) -> np.ndarray:
+    """The voltages of ``actions`` for n plants of ``size`` valves, clipped to [-u_max, u_max]:
+    shape (n,) for one valve, else (n, size); ValueError naming the non-finite ones, or a wrong
+    number of them."""
     try:
         a = np.asarray(actions, dtype=float)
     except (TypeError, ValueError):
         a = np.empty(0)
     span = f"[-{u_max:g}, {u_max:g}] V"
+    shape = (n,) if size == 1 else (n, size)
     if not batched:
-        if a.size != 1 or not math.isfinite(a.reshape(-1)[0]):
+        if size == 1 and (a.size != 1 or not math.isfinite(a.reshape(-1)[0])):
             raise ValueError(f"action {actions!r} is not allowed; it must be one finite voltage in {span} "
                              "(out-of-range values are clipped)")
-        return np.clip(a.reshape(1), -u_max, u_max)
-    allowed = f"{n} finite voltages in {span}, shape ({n}, 1) (out-of-range values are clipped)"
-    if a.size != n:
+        if a.size != size or not np.all(np.isfinite(a)):
+            raise ValueError(f"action {actions!r} of shape {np.shape(actions)} is not allowed; it must be "
+                             f"{size} finite voltages, shape ({size},), in {span} (out-of-range values are "
+                             "clipped)")
+        return np.clip(a.reshape(shape), -u_max, u_max)
+    count = f"{n} finite voltages" if size == 1 else f"{size} finite voltages per env"
+    allowed = f"{count} in {span}, shape ({n}, {size}) (out-of-range values are clipped)"
+    if a.size != n * size:
         raise ValueError(f"actions of shape {np.shape(actions)} are not allowed; they must be {allowed}")
     if not np.all(np.isfinite(a)):
-        bad = np.flatnonzero(~np.isfinite(a.reshape(n)))
-        raise ValueError(f"actions of envs {bad.tolist()} are not finite ({a.reshape(n)[bad].tolist()}); "
-                         f"they must be {allowed}")
-    return np.clip(a.reshape(n), -u_max, u_max)
+        rows = a.reshape(n, size)
+        bad = np.flatnonzero(~np.isfinite(rows).all(axis=1))
+        values = rows[bad].reshape(-1).tolist()
+        raise ValueError(f"actions of envs {bad.tolist()} are not finite ({values}); they must be {allowed}")
+    return np.clip(a.reshape(shape), -u_max, u_max)
 
 
-def one_action(action: Any, u_max: float) -> float:
-    """``check_actions`` of one plant as a float; the common case (a float array of one entry)
-    without array calls."""
-    if type(action) is np.ndarray and action.shape == (1,):
+def one_action(action: Any, u_max: float, size: int = 1) -> Any:
+    """``check_actions`` of one plant: a float for one valve, else the (size,) voltages; the
+    common case (a float array of one entry) without array calls."""
+    if size == 1 and type(action) is np.ndarray and action.shape == (1,):
         u = float(action[0])
         if math.isfinite(u):
             return min(max(u, -u_max), u_max)
-    return float(check_actions(action, 1, u_max, batched=False)[0])
+    u = check_actions(action, 1, u_max, batched=False, size=size)
+    return float(u[0]) if size == 1 else u[0]
 
 
 class ParamTable:

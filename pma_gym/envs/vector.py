@@ -41,10 +41,17 @@ from gymnasium.vector.utils import batch_space
 
 from pma_gym.envs import engine, rules
 from pma_gym.envs.backend import select_backend, stepper
-from pma_gym.envs.base import check_seed
 from pma_gym.envs.batch_info import merge_info, scatter_info, take_info
 from pma_gym.envs.drawn import start_state
-from pma_gym.envs.engine import ParamTable, check_actions, check_options, per_env, readonly, step_info
+from pma_gym.envs.engine import (
+    ParamTable,
+    check_actions,
+    check_options,
+    per_env,
+    readonly,
+    spread_seeds,
+    step_info,
+)
 from pma_gym.envs.episode import EnvSettings, pick_scenario, start_episode
 from pma_gym.envs.vector_reference import BatchedReference
 from pma_gym.model import fast
@@ -296,16 +303,7 @@ class PMAVectorEnv(VectorEnv):
     def reset(self, *, seed: int | Sequence[int | None] | None = None, options: dict | None = None):
         n = self.num_envs
         mask, options = check_options(options, n, batched=True)
-        if seed is None or isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
-            first = check_seed(seed)
-            seeds = [None if first is None else first + i for i in range(n)]
-        elif isinstance(seed, (list, tuple, np.ndarray)):
-            seeds = [check_seed(s) for s in seed]
-            if len(seeds) != n:
-                raise ValueError(f"seed has {len(seeds)} entries; it must be an int, None or num_envs = {n}")
-        else:
-            raise ValueError(f"seed = {seed!r} is not allowed; it must be None, an integer >= 0 or a "
-                             f"sequence of {n} of them")
+        seeds = spread_seeds(seed, n)
         if mask is None:
             mask = np.ones(n, dtype=bool)
         elif not self._started:
