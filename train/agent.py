@@ -294,11 +294,13 @@ class AgentPolicy:
             else:
                 action, _ = self.model.predict(x, deterministic=True)
             self._start = False
-            self._a = float(np.clip(np.asarray(action).reshape(-1)[0], -1.0, 1.0))
+            a = np.clip(np.asarray(action, dtype=float).reshape(-1), -1.0, 1.0)
+            self._a = float(a[0]) if a.size == 1 else a  # one entry per valve
             if self._step is not None:
                 self._step.act(self._a)
         self._k += 1
         if self._step is not None:
             return self._step.voltage(u_nom, du)
         # RescaleAction([-1, 1] -> [-u_max, u_max]) is linear
-        return np.array([np.clip(self._a * self.u_max, -self.u_max, self.u_max)], dtype=np.float32)
+        u = np.clip(np.asarray(self._a) * self.u_max, -self.u_max, self.u_max)
+        return u.astype(np.float32).reshape(-1)

@@ -24,7 +24,6 @@ from typing import Any
 import yaml
 
 from pma_gym.plants import plant_of_env_id
-from pma_gym.scenarios import FixedScenarioSet, eval_scenarios, make_sampler
 from train.algos import algo_class, stacks_before_normalising
 from train.config import build_algo_kwargs, load_hyperparams, split
 from train.norm import save_stats
@@ -210,17 +209,18 @@ def resolve_hyperparams(algo: str, env_id: str, residual: bool, overrides: dict[
 
 
 def build_envs(algo: str, env_id: str, pipe: dict, algo_kw: dict, n_envs: int, seed: int,
-               vec_env: str) -> tuple[Any, Any, FixedScenarioSet, str]:
-    """The training env (``n_envs`` on the training sampler), the evaluation env (the held-out
-    episodes), both frame-stacked and normalised as ``pipe`` says, the held-out set and the class
-    name ``vec_env`` resolved to."""
+               vec_env: str) -> tuple[Any, Any, Any, str]:
+    """The training env (``n_envs`` on the plant kind's training sampler), the evaluation env (the
+    held-out episodes, drawn once from that sampler), both frame-stacked and normalised as ``pipe``
+    says, the held-out set and the class name ``vec_env`` resolved to."""
     from stable_baselines3.common.env_util import make_vec_env
 
-    sampler = make_sampler(plant_of_env_id(env_id).name, pipe.get("scenario"))
+    kind = plant_of_env_id(env_id)
+    sampler = kind.training_sampler(pipe.get("scenario"))
     venv = build_vec_env(env_id, pipe, n_envs, seed, sampler, vec_env)
     vec_class = type(venv).__name__  # what "auto" resolved to
-    held_out = FixedScenarioSet(eval_scenarios(sampler, int(pipe.get("eval_episodes", 8)),
-                                               int(pipe.get("eval_seed", 12345))))
+    held_out = kind.evaluation_set(sampler, int(pipe.get("eval_episodes", 8)),
+                                   int(pipe.get("eval_seed", 12345)))
     eval_env = make_vec_env(env_factory(env_id, pipe, held_out), n_envs=1, seed=seed + 10_000)
     venv, eval_env = stack_and_normalise(algo, pipe, algo_kw, venv, eval_env)
     return venv, eval_env, held_out, vec_class
@@ -247,7 +247,7 @@ def stack_and_normalise(algo: str, pipe: dict, algo_kw: dict, venv: Any, eval_en
     return venv, eval_env
 
 
-def eval_callback(eval_env: Any, held_out: FixedScenarioSet, pipe: dict, n_envs: int, vnorm: Any, out: Path,
+def eval_callback(eval_env: Any, held_out: Any, pipe: dict, n_envs: int, vnorm: Any, out: Path,
                   after_eval: Any) -> Any:
     """SB3's ``EvalCallback`` on the held-out episodes, saving the best model and its statistics."""
     from stable_baselines3.common.callbacks import EvalCallback

@@ -91,7 +91,7 @@ def make_env(
     kw = dict(env_kwargs or {})
     if residual is None:
         env = gym.make(env_id, scenario=scenario, dt=control_period, substeps=hold, **kw)
-        one = np.ones(1, dtype=np.float32)
+        one = np.ones(env.action_space.shape, dtype=np.float32)  # one entry per valve
         return gym.wrappers.RescaleAction(env, -one, one)
     env = gym.make(env_id, scenario=scenario, dt=sim_dt, substeps=1, **kw)
     ctrl = nominal_controller(env.unwrapped.plant_kind, residual.get("nominal"))

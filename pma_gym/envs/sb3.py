@@ -155,7 +155,7 @@ def make_sb3_vec_env(
     """An SB3 ``VecEnv`` of ``n_envs`` plants stepped as one batch.
 
     Args:
-        env_id: ``"pma_gym/PMALength-v0"`` or ``"pma_gym/PMAJoint-v0"``.
+        env_id: an env id of ``pma_gym.plants.PLANTS`` (its kind's batched env class is used).
         n_envs: number of plants.
         seed: env i is seeded ``seed + i`` at the first reset (as ``make_vec_env``); None: random.
         scenario: one scenario (name, ``Scenario``, ``ScenarioSampler``) or one per env.
@@ -179,8 +179,8 @@ def batched_env(env_id: str, n_envs: int, scenario: Any, env_kwargs: dict | None
                 **step: Any) -> PMAVectorEnv:
     """The ``PMAVectorEnv`` of ``n_envs`` plants of ``env_id``'s kind for SB3 (autoreset in the
     same step): ``env_kwargs`` with ``step`` (dt, substeps, backend) over them."""
-    return PMAVectorEnv(n_envs, plant=plant_of_env_id(env_id).name, scenario=scenario,
-                        autoreset_mode="same_step", **{**(env_kwargs or {}), **step})
+    return plant_of_env_id(env_id).vector_class()(n_envs, scenario=scenario, autoreset_mode="same_step",
+                                                  **{**(env_kwargs or {}), **step})
 
 
 __all__ = ["PMASB3VecEnv", "batched_env", "make_sb3_vec_env"]

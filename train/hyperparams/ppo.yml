@@ -34,3 +34,26 @@ pma_gym/PMALength-v0:
   <<: *joint
   scenario: {ps: [202650.0, 506625.0]}
   residual: {scale: 1.0, nominal: {ms: 1.0}}
+
+pma_gym/PMAAntagonist-v0:
+  # plain PPO on the batched antagonistic-joint env (two valves), its training sampler's runs
+  n_timesteps: 1000000
+  policy: MlpPolicy
+  n_envs: 64
+  control_period: 0.01
+  normalize: {norm_obs: true, norm_reward: true}
+  env_kwargs: {}
+  eval_episodes: 8
+  eval_freq: 50000
+  eval_seed: 12345
+  checkpoint_freq: 50000
+  n_steps: 64
+  batch_size: 1024
+  n_epochs: 10
+  gamma: 0.99
+  gae_lambda: 0.95
+  learning_rate: 3.0e-4
+  clip_range: 0.2
+  ent_coef: 0.0
+  max_grad_norm: 0.5
+  policy_kwargs: {net_arch: [128, 128], log_std_init: -1.0}
