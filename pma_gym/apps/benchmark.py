@@ -35,10 +35,12 @@ from typing import Any
 import numpy as np
 
 from baselines import specs as baseline_specs
+from pma_gym.apps import benchmark_pair as pair
 from pma_gym.apps import stats as seed_report
 from pma_gym.apps.tables import write_csv
 from pma_gym.evaluation import RMS_FROM, SIM_DT, run_one
 from pma_gym.params import PMAParams
+from pma_gym.plants import PLANTS
 from pma_gym.scenarios import HELD_OUT
 
 BASELINES = ("flatness-oracle", "flatness-nominal", "pid")
@@ -67,11 +69,12 @@ TABLE_METRICS = (
 
 
 def scenario_names(names: Iterable[str] | None) -> list[str]:
-    """Validate scenario names (thesis catalogue or held-out set); ``None`` gives the default suite."""
+    """Validate scenario names (thesis catalogue, held-out set or the antagonistic joint's runs);
+    ``None`` gives the default suite."""
     from pma_gym.scenarios import THESIS_SCENARIOS
 
     names = list(DEFAULT_SCENARIOS if names is None else names)
-    valid = list(THESIS_SCENARIOS) + list(HELD_OUT)
+    valid = list(THESIS_SCENARIOS) + list(HELD_OUT) + list(pair.scenarios())
     bad = [n for n in names if n not in valid]
     if bad:
         raise ValueError(f"unknown benchmark scenario(s) {bad}; valid names are {valid}")
@@ -79,12 +82,20 @@ def scenario_names(names: Iterable[str] | None) -> list[str]:
 
 
 def resolve(name: str, seed: int) -> Any:
-    """The concrete ``Scenario`` for ``name`` and ``seed`` (held-out ones are drawn from the seed)."""
+    """The concrete ``Scenario`` for ``name`` and ``seed`` (held-out ones are drawn from the seed);
+    the antagonistic joint's ``Run`` for one of its names."""
     from pma_gym.scenarios import THESIS_SCENARIOS
 
+    if name in pair.scenarios():
+        return pair.scenarios()[name]
     if name in HELD_OUT:
         return HELD_OUT[name].sample(np.random.default_rng(seed))
     return THESIS_SCENARIOS[name]
+
+
+def plant_of(name: str, seed: int) -> str:
+    """The plant kind the scenario ``name`` runs on."""
+    return pair.KIND.name if name in pair.scenarios() else resolve(name, seed).plant
 
 
 def seeded(name: str) -> bool:
@@ -113,9 +124,13 @@ class PolicySpec:
             self.control_period = float(cfg["hyperparams"].get("control_period", 0.01))
 
     def applies_to(self, plant: str) -> bool:
-        return self.plant is None or self.plant == plant
+        if self.plant is None:  # a baseline: the one-muscle ones, or those of the pair's own
+            return PLANTS[plant].one_muscle or self.spec in pair.BASELINES
+        return self.plant == plant
 
     def build(self, scenario: Any, base: Any = None) -> Any:
+        if self.plant is None and not PLANTS[_plant(scenario)].one_muscle:
+            return pair.baseline(self.spec)
         if self.plant is None:  # a baseline; the PID's feed-forward keeps its tuning point
             # (baselines.pid.NOMINAL): given the thesis-2..5 initial 1.5 kg it leaves the working
             # range within 0.08 s
@@ -125,6 +140,11 @@ class PolicySpec:
 
             self._agent = AgentPolicy(self.spec, which=self.which, trust_pickle=self.trust_pickle)
         return self._agent
+
+
+def _plant(scenario: Any) -> str:
+    """The plant kind of a resolved scenario: a one-muscle ``Scenario`` names it, a ``Run`` is the pair's."""
+    return getattr(scenario, "plant", pair.KIND.name)
 
 
 _WORKER_SPECS: dict[tuple[str, str, bool], PolicySpec] = {}
@@ -140,8 +160,12 @@ def _run_task(task: tuple) -> tuple[dict, Any]:
         spec = _WORKER_SPECS[(spec_name, which, trust)] = PolicySpec(spec_name, which, trust)
     scenario = resolve(name, seed)
     t0 = time.perf_counter()
-    row, traj = run_one(spec.build(scenario, PMAParams().with_changes(**params)), scenario, seed, params)
-    row.update(policy=spec.label, scenario=name, plant=scenario.plant, seed=seed,
+    policy = spec.build(scenario, PMAParams().with_changes(**params))
+    if PLANTS[_plant(scenario)].one_muscle:
+        row, traj = run_one(policy, scenario, seed, params)
+    else:
+        row, traj = pair.run_one(policy, scenario, seed, params), None
+    row.update(policy=spec.label, scenario=name, plant=_plant(scenario), seed=seed,
                control_period=spec.control_period, wall_s=time.perf_counter() - t0)
     return row, (traj if want else None)
 
@@ -178,7 +202,7 @@ def run_benchmark(
         raise ValueError(f"policies {list(policies)} give duplicate labels {labels}; rename a folder")
     plan = []
     for name in scenario_names(scenarios):
-        plant = resolve(name, int(seeds[0])).plant
+        plant = plant_of(name, int(seeds[0]))
         for spec in specs:
             if not spec.applies_to(plant):
                 continue
@@ -253,7 +277,9 @@ def _fmt(mean: float, std: float, n: int, runs: int) -> str:
 
 
 def group_of(name: str, plant: str) -> str:
-    return "held-out" if name in HELD_OUT else f"thesis {plant}"
+    if name in HELD_OUT:
+        return "held-out"
+    return f"thesis {plant}" if PLANTS[plant].one_muscle else f"{plant} runs"
 
 
 def markdown(
@@ -395,7 +421,7 @@ def plot_rms(path: Path, rows: Sequence[dict]) -> None:
     policies = list(dict.fromkeys(r["policy"] for r in rows))
     scen_plant = {r["scenario"]: r["plant"] for r in rows}
     panels = [(pl, u, [s for s, p in scen_plant.items() if p == pl])
-              for pl, u in (("length", "m"), ("joint", "rad"))]
+              for pl, u in (("length", "m"), ("joint", "rad"), (pair.KIND.name, pair.ANGLE_UNIT))]
     panels = [x for x in panels if x[2]]
     ncols = sum(len(c) for _, _, c in panels)
     width_in, height_in = max(5.0, 0.75 * ncols + 2.5 * len(panels)), 5.5
@@ -444,7 +470,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--baselines", nargs="+", default=list(BASELINES), metavar="NAME",
                    help=f"{list(BASELINES)}, NAME@10ms (zero-order hold at that period) or a "
                         "`pma-gym sweep --kind baseline` folder (default: the three at 1 ms)")
-    p.add_argument("--scenarios", nargs="+", default=None, help="default: thesis-2..15 + held-out")
+    p.add_argument("--scenarios", nargs="+", default=None,
+                   help="default: thesis-2..15 + held-out; the antagonistic joint's runs (antagonist-*) run "
+                        "its flatness controllers, its PID and agents trained on it")
     p.add_argument("--seeds", nargs="+", type=int, default=[0, 1, 2],
                    help="seeds of the held-out scenarios, which draw their plants (default 0 1 2; a thesis "
                         "scenario runs once)")
