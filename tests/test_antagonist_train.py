@@ -80,3 +80,15 @@ def test_the_train_cli_offers_the_pair_and_refuses_residual_on_it(tmp_path, caps
     assert main(["train", "--algo", "ppo", "--env", ID, "--out", str(out), "--residual"]) == 2
     assert "'antagonist' is not supported by residual agents" in capsys.readouterr().err
     assert not out.exists()
+
+
+def test_a_one_muscle_parameter_file_is_refused_on_the_pair(tmp_path, capsys):
+    from pma_gym.apps.cli import main
+
+    params = tmp_path / "params.yaml"
+    params.write_text("ms: 0.8\n")
+    out = tmp_path / "agent"
+    assert main(["train", "--algo", "ppo", "--env", ID, "--out", str(out), "--params", str(params)]) == 2
+    err = capsys.readouterr().err
+    assert "'antagonist' is not supported by --params" in err and "'length', 'joint'" in err
+    assert not out.exists()

@@ -23,7 +23,7 @@ from typing import Any
 
 import yaml
 
-from pma_gym.plants import plant_of_env_id
+from pma_gym.plants import plant_of_env_id, require
 from train.algos import algo_class, stacks_before_normalising
 from train.config import build_algo_kwargs, load_hyperparams, split
 from train.norm import save_stats
@@ -204,6 +204,8 @@ def resolve_hyperparams(algo: str, env_id: str, residual: bool, overrides: dict[
         over["n_envs"] = int(n_envs)
     if timesteps is not None:
         over["n_timesteps"] = int(timesteps)
+    if params:  # its fields and the pinned sampler ranges are a single muscle's
+        require(plant_of_env_id(env_id), "one_muscle", "--params (a one-muscle parameter file)")
     hp = load_hyperparams(algo, env_id, over, residual=residual)
     return with_plant_params(hp, params) if params else hp
 
