@@ -47,6 +47,38 @@ def test_compiled_model_functions_equal_numpy(load: str, valve: str) -> None:
         np.testing.assert_allclose(got, want, rtol=1e-13, atol=0)
 
 
+def test_model_functions_compile_as_written() -> None:
+    """The compiled function is the model's own (no copy), and its callees resolve by their names."""
+    from pma_gym.model import plant
+
+    compiled = fast.jit_model(plant.state_derivative)
+    assert compiled.py_func is plant.state_derivative
+    par = fast.ParTuple(*fast.pack_params(PMAParams()))
+    # stuck: the length is held, only the pressure moves (thesis 4.30-4.33)
+    pdot, v, acc = compiled(2e5, 0.07, 0.01, 1e-4, 3.0, True, par)
+    assert (v, acc) == (0.0, 0.0) and pdot == plant.pressure_rate(2e5, 0.07, 0.0, 1e-4, PMAParams())
+
+
+def test_primitives_on_one_plant_mean_numpy() -> None:
+    """ops' primitives compiled for floats give numpy's answers, special values included (power's own
+    special values: tests/test_fast_math.py)."""
+    from pma_gym.model import ops
+
+    @numba.njit
+    def prims(c, x, lo, hi):
+        return (ops.where(c, x, lo), ops.clip(x, lo, hi), ops.ones_like(x), ops.nan_to_num(x),
+                ops.sqrt(x), ops.power(4.0, lo), ops.arccos(lo))
+
+    big = np.finfo(float).max
+    for x in (-np.inf, -2.0, -0.0, 0.25, 4.0, np.inf, np.nan):
+        got = prims(True, x, -1.0, 1.0)
+        with np.errstate(invalid="ignore"):
+            want = (x, np.clip(x, -1.0, 1.0), 1.0, np.nan_to_num(x), np.sqrt(x), 0.25, np.pi)
+        np.testing.assert_array_equal(got, want)
+        assert prims(False, x, -1.0, 1.0)[0] == -1.0
+    assert prims(True, np.inf, 0.0, 1.0)[3] == big and prims(True, -np.inf, 0.0, 1.0)[3] == -big
+
+
 @pytest.mark.parametrize("integrator", ["rk4", "euler"])
 @pytest.mark.parametrize("substeps", [1, 3])
 @pytest.mark.parametrize("load", ["vertical", "joint"])

@@ -6,7 +6,7 @@ muscle 1 (the flexor) and stretches muscle 2 (the extensor). Inputs are the two 
 (or voltages through the product's valves). Every single-muscle quantity (volume, pressure rate,
 force law, elastic force, valves, the Karnopp rule) comes from the one-muscle model; this module
 adds only the pair's geometry, the joint's motion and the flatness algebra of the pair. No
-function branches on values (``np.where`` only), so an array backend other than numpy could be
+function branches on values (``ops.where`` only), so an array backend other than numpy could be
 built from the same definitions. Equation labels (J1 ...) are those of docs/model.md 11.
 """
 
@@ -19,6 +19,7 @@ from typing import Any
 
 import numpy as np
 
+from pma_gym.model import ops
 from pma_gym.model.friction import below_thresholds
 from pma_gym.model.integrators import rk4_step
 from pma_gym.model.muscle import (
@@ -206,10 +207,10 @@ def state_derivative(theta: Any, omega: Any, p1: Any, p2: Any, w1: Any, w2: Any,
     The pressures follow the product's polytropic pressure equation (thesis 4.6) with z_i' from
     (J1); in stick the angle is held (omega = omega' = 0) and only the pressures evolve.
     """
-    moving = ~np.asarray(stuck)
-    v = np.where(moving, omega, 0.0)
+    moving = np.logical_not(stuck)
+    v = ops.where(moving, omega, 0.0)
     z1, z2, dz1, dz2 = muscle_lengths(theta, v, joint)
-    acc = np.where(moving, slip_acceleration(theta, v, p1, p2, params, joint), 0.0)
+    acc = ops.where(moving, slip_acceleration(theta, v, p1, p2, params, joint), 0.0)
     return v, acc, pressure_rate(p1, z1, dz1, w1, params), pressure_rate(p2, z2, dz2, w2, params)
 
 
@@ -217,7 +218,7 @@ def plant_acceleration(theta: Any, omega: Any, p1: Any, p2: Any, params: PMAPara
                        friction: str = "viscous") -> Any:
     """The plant's own theta'' at the state, zero in stick: what a "measured" controller reads."""
     stuck = joint_stuck(theta, omega, p1, p2, params, joint, friction)
-    return np.where(stuck, 0.0, slip_acceleration(theta, omega, p1, p2, params, joint))
+    return ops.where(stuck, 0.0, slip_acceleration(theta, omega, p1, p2, params, joint))
 
 
 def step(theta: Any, omega: Any, p1: Any, p2: Any, u1: Any, u2: Any, params: PMAParams,
@@ -388,7 +389,7 @@ def torque_authority(theta: Any, sigma: Any, params: PMAParams, joint: Antagonis
     both ends are the torque at the nearest feasible s.
     """
     gs = params.ps - params.p0
-    s = np.clip(sigma - 2.0 * params.p0, 0.0, 2.0 * gs)
+    s = ops.clip(sigma - 2.0 * params.p0, 0.0, 2.0 * gs)
     z1, z2, _, _ = muscle_lengths(theta, 0.0, joint)
     a1_, a2_ = pull_area(z1, params), pull_area(z2, params)
 

@@ -1,24 +1,37 @@
 """Optional numba kernels compiled from the model's own functions (no second copy of the physics).
 
-The physics lives once, in ``pma_gym.model`` (valve, muscle, load, friction, plant), as small
-numpy functions of a ``PMAParams``. This module compiles *those same Python functions* with
-numba (``jit_model``): each model function is compiled with
+The physics lives once, in ``pma_gym.model`` (valve, muscle, load, friction, plant, antagonist),
+as small numpy functions of a ``PMAParams`` over any batch shape. numba compiles *those same
+Python functions*, as they are written, for one plant as floats:
 
-* the other model functions it calls replaced by their compiled versions,
-* ``np`` meaning ``scalar_np``: numpy except for the few array idioms that have a scalar meaning
-  (``np.where(c, a, b)`` -> ``a if c else b``, ``np.clip``, ``np.ones_like``, ``np.asarray``)
-  and for ``np.power``, ``np.sqrt``, ``np.arccos``, which are ``fast_math``'s vectorisable ones,
+* every model function is registered with numba once (``register_jitable``), so compiled code
+  calls it by its own name and numba resolves what it calls (other model functions, numpy) as it
+  resolves any global; ``jit_model(fn)`` is ``numba.njit`` of ``fn`` itself;
+* the few array idioms whose meaning on one plant is not numpy's go through the primitives of
+  ``pma_gym.model.ops`` (``where``, ``clip``, ``ones_like``, ``nan_to_num``, ``power``, ``sqrt``,
+  ``arccos``): numpy's functions there, and here numba implementations registered once
+  (``numba.extending.overload``): ``a if cond else b`` for ``where``, ``fast_math``'s vectorisable
+  ``power``, ``sqrt`` and ``arccos``; ``ops`` is also the rules' array namespace (``scalar_np``);
+* ``PMAParams`` is a namedtuple ``ParTuple`` with the same attribute names (the fields of Table
+  4.1, the derived a1..a10 and ``z_upper``), built inside the kernel from one column of a float64
+  table (``pack_params``).
 
-and ``PMAParams`` is replaced by a namedtuple ``ParTuple`` with the same attribute names (the
-fields of Table 4.1, the derived a1..a10 and ``z_upper``), built inside the kernel from one row
-of a float64 array (``pack_params``). ``make_kernels`` builds the integrator step of a plant from
-the functions it is given (a load force, a valve, a force law, the friction test, the
-integrator) as closures over their compiled versions; it mirrors ``Plant.step`` with
-``rk4_step``/``euler_step`` operation for operation. Closures are cached on disk under one
-source hash (``source_hash``, ``jit_closure``).
+``make_kernels`` builds the integrator step of a plant from the functions it is given (a load
+force, a valve, a force law, the friction test, the integrator) as closures over their compiled
+versions; it mirrors ``Plant.step`` with ``rk4_step``/``euler_step`` operation for operation.
+Closures are cached on disk under one source hash (``source_hash``, ``jit_closure``); the model
+functions themselves are compiled in the process only when a closure is (numba's disk cache keys a
+function by its own file and would miss a change in a callee's).
 
-The batch kernels loop over plants with every model function inlined and no branch LLVM cannot
-turn into a select, so that loop runs as SIMD code (4 plants per instruction with AVX2).
+The batch kernels loop over plants with every model function inlined (LLVM's ``alwaysinline``)
+and no branch LLVM cannot turn into a select, so that loop runs as SIMD code (4 plants per
+instruction with AVX2).
+
+Another array backend supplies the same primitives the same way: for jax.numpy, ``ops``' functions
+would send jax arrays to ``jnp.where``, ``jnp.clip``, ``jnp.power``, ... (registered by that
+backend's module as this one registers numba's). The model's other numpy calls are ufuncs
+(``np.abs``, ``np.sin``, ...), which do not trace under ``jax.jit``: such a backend would move
+them into ``ops`` as well, and the model functions would stay as they are.
 
 Without numba (``HAVE_NUMBA`` false) nothing here is used and the envs call ``Plant.step`` on
 numpy arrays; the numbers agree to rounding (``fast_math`` vs numpy's transcendental functions).
@@ -42,6 +55,7 @@ from pma_gym.model import friction as _friction
 from pma_gym.model import integrators as _integrators
 from pma_gym.model import load as _load
 from pma_gym.model import muscle as _muscle
+from pma_gym.model import ops
 from pma_gym.model import plant as _plant
 from pma_gym.model import valve as _valve
 from pma_gym.params import PARAM_NAMES, PMAParams
@@ -118,52 +132,66 @@ def _model_functions() -> set[Callable]:
 
 
 if HAVE_NUMBA:
-    _njit = numba.njit(cache=True, nogil=True, error_model="numpy")
+    from numba import types as nbt
+    from numba.extending import overload, register_jitable
 
-    @_njit
-    def _where(cond, a, b):  # scalar np.where
-        return a if cond else b
+    #: how every model function compiles: numpy's error model (x/0 is inf, no exception and no
+    #: branch), inlined by LLVM (only a fully inlined loop over plants vectorises)
+    _JIT = {"nogil": True, "error_model": "numpy", "forceinline": True}
 
-    @_njit
-    def _clip(x, lo, hi):  # scalar np.clip (numpy's order: min(max(x, lo), hi))
-        return min(max(x, lo), hi)
+    def _scalars(*args: Any) -> bool:
+        return all(isinstance(a, (nbt.Number, nbt.Boolean)) for a in args)
 
-    @_njit
+    # The primitives' meanings for one plant (``pma_gym.model.ops``), registered once: numba
+    # calls these wherever compiled code calls ``ops.where`` etc. on floats.
+
+    @overload(ops.where, jit_options=_JIT)
+    def _where(cond, a, b):
+        if _scalars(cond, a, b):
+            return lambda cond, a, b: a if cond else b
+
+    @overload(ops.clip, jit_options=_JIT)
+    def _clip(x, lo, hi):
+        if _scalars(x, lo, hi):
+            return lambda x, lo, hi: min(max(x, lo), hi)  # numpy's order
+
+    @overload(ops.ones_like, jit_options=_JIT)
     def _ones_like(x):
-        return 1.0
+        if _scalars(x):
+            return lambda x: 1.0
 
-    @_njit
-    def _asarray(x):  # a scalar stays a scalar (a 0-d array would be allocated on every call)
-        return x
+    @overload(ops.nan_to_num, jit_options=_JIT)
+    def _nan_to_num(x):
+        if _scalars(x):
+            def nan_to_num(x):
+                if x != x:
+                    return 0.0
+                if x == math.inf:
+                    return BIG
+                if x == -math.inf:
+                    return -BIG
+                return x
+            return nan_to_num
 
+    @overload(ops.power, jit_options=_JIT)
+    def _power(x, a):
+        if _scalars(x, a):
+            return lambda x, a: fast_math.power(x, a)  # vectorisable, unlike the C library's pow
 
-    @_njit
-    def _nan_to_num(x):  # np.nan_to_num on one float
-        if x != x:
-            return 0.0
-        if x == math.inf:
-            return BIG
-        if x == -math.inf:
-            return -BIG
-        return x
+    @overload(ops.sqrt, jit_options=_JIT)
+    def _sqrt(x):
+        if _scalars(x):
+            return lambda x: fast_math.sqrt(x)
 
-    _np_scalar = types.ModuleType("pma_gym_numpy_scalar")
-    _np_scalar.__dict__.update({k: getattr(np, k) for k in dir(np) if not k.startswith("__")})
-    _np_scalar.where = _where
-    _np_scalar.clip = _clip
-    _np_scalar.ones_like = _ones_like
-    _np_scalar.asarray = _asarray  # numba's ~ on a bool is logical not, as numpy's on a bool array
-    _np_scalar.power = fast_math.power  # vectorisable, unlike the C library's pow
-    _np_scalar.sqrt = fast_math.sqrt
-    _np_scalar.arccos = fast_math.arccos
-    _np_scalar.nan_to_num = _nan_to_num
-    scalar_np = _np_scalar  # the array namespace of compiled code (``rules.make_rules``'s ``xp``)
+    @overload(ops.arccos, jit_options=_JIT)
+    def _arccos(x):
+        if _scalars(x):
+            return lambda x: fast_math.arccos(x)
 
-    @_njit
-    def _never_stuck(zdot, f_net, params):  # friction.never_stuck on one plant
-        return False
-
-    _OVERRIDES: dict[Callable, Any] = {_friction.never_stuck: _never_stuck}
+    # Every model function callable from compiled code as it is written: numba resolves the names
+    # it calls (other model functions, ``ops``, numpy) as it resolves any global.
+    for _fn in _model_functions():
+        register_jitable(**_JIT)(_fn)
 
     def source_hash(*fns: Callable) -> str:
         """The one source hash: of the model's files and of the files the functions ``fns`` are
@@ -172,7 +200,7 @@ if HAVE_NUMBA:
         h = hashlib.sha1()
         # not the antagonist module: its kernels hash it through ``fns``, and a change there need
         # not recompile the one-muscle kernels (numba's cache follows each function's own file)
-        for mod in (_valve, _muscle, _load, _friction, _plant, _integrators, _params, fast_math,
+        for mod in (_valve, _muscle, _load, _friction, _plant, _integrators, _params, ops, fast_math,
                     sys.modules[__name__]):
             with open(mod.__file__, "rb") as fh:
                 h.update(fh.read())
@@ -184,7 +212,8 @@ if HAVE_NUMBA:
                 h.update(fh.read())
         return h.hexdigest()[:12]
 
-    _HASH = source_hash()
+    #: the array namespace of compiled code (``rules.make_rules``'s ``xp``)
+    scalar_np = ops
 
     class _NoAliasCompiler(numba.core.compiler.Compiler):
         """numba's pipeline with the pointer arguments marked ``noalias`` (as numba does for its
@@ -194,12 +223,6 @@ if HAVE_NUMBA:
         def __init__(self, typingctx, targetctx, library, args, return_type, flags, locals):
             flags.noalias = True
             super().__init__(typingctx, targetctx, library, args, return_type, flags, locals)
-
-    def _clone(fn: Callable, glb: dict) -> Any:
-        """``fn``'s code bound to the globals ``glb``, compiled to be inlined (cached on disk by name)."""
-        clone = types.FunctionType(fn.__code__, glb, fn.__name__, fn.__defaults__, fn.__closure__)
-        clone.__qualname__ = f"{fn.__qualname__}_{_HASH}"
-        return numba.njit(cache=True, nogil=True, error_model="numpy", forceinline=True)(clone)
 
     class _KeyedCache(numba.core.caching.FunctionCache):
         """numba's disk cache for a closure, indexed by a key of ours: numba's own index key pickles
@@ -232,25 +255,13 @@ if HAVE_NUMBA:
     _COMPILED: dict[Callable, Any] = {}
 
     def jit_model(fn: Callable) -> Any:
-        """numba-compile a model function (and the model functions it calls) for scalar inputs.
-
-        The model's functions are numpy code of a ``PMAParams`` (``pma_gym.model``); compiled, the
-        name ``np`` in them means ``_np_scalar``, numpy's scalar meaning (the one re-binding left)."""
-        if fn in _OVERRIDES:
-            return _OVERRIDES[fn]
-        if fn in _COMPILED:
-            return _COMPILED[fn]
-        models = _model_functions()
-        glb = dict(fn.__globals__)
-        glb["np"] = _np_scalar
-        for name in fn.__code__.co_names:
-            dep = glb.get(name)
-            if isinstance(dep, types.FunctionType) and dep in models:
-                glb[name] = jit_model(dep)
-        _COMPILED[fn] = _clone(fn, glb)
+        """numba's compile of a model function as it is written, for floats (and ``ParTuple``
+        parameters); the model functions it calls are compiled as they are too (registered above)."""
+        if fn not in _COMPILED:
+            _COMPILED[fn] = numba.njit(**_JIT)(fn)
         return _COMPILED[fn]
 
-    @_njit
+    @numba.njit(cache=True, nogil=True, error_model="numpy")
     def _par(c, i):  # ParTuple from column i of the (N_PAR, N) parameter table
         return ParTuple(c[0, i], c[1, i], c[2, i], c[3, i], c[4, i], c[5, i], c[6, i], c[7, i], c[8, i],
                         c[9, i], c[10, i], c[11, i], c[12, i], c[13, i], c[14, i], c[15, i], c[16, i],

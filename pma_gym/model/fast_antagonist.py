@@ -1,8 +1,8 @@
 """The antagonistic joint's integrator step compiled with numba from the model's own functions.
 
 ``make_kernels(valve)`` builds ``step_batch``, the step of N joints in place, as a closure over
-``fast.jit_model``'s compiled versions of ``antagonist.state_derivative``, ``antagonist.net_torque``,
-``friction.below_thresholds`` and the valve: each sub-step mirrors ``antagonist.step`` with
+``antagonist.state_derivative``, ``antagonist.net_torque``, ``friction.below_thresholds`` and the
+valve, compiled as they are written (``fast.jit_model``): each sub-step mirrors ``antagonist.step`` with
 ``rk4_step`` operation for operation (the Karnopp mode decided at the start of each sub-step and
 held through it), so nothing of the physics is written twice. Parameters come as two tables,
 ``(fast.N_PAR, N)`` of the muscles' ``PMAParams`` and ``(N_JOINT, N)`` of the pair's

@@ -10,7 +10,8 @@ fdlibm's ``__ieee754_log`` and ``__ieee754_exp`` (the same coefficients, within 
 from the C library's by rounding. Special inputs take the IEEE answers of ``pow`` through
 selects, not branches.
 
-``fast.scalar_np`` puts ``power``, ``sqrt`` and ``arccos`` in the place of numpy's.
+``fast`` registers ``power``, ``sqrt`` and ``arccos`` as what ``pma_gym.model.ops``' ``power``,
+``sqrt`` and ``arccos`` mean in compiled code.
 """
 
 from __future__ import annotations

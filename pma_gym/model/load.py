@@ -7,17 +7,18 @@ from typing import Any
 
 import numpy as np
 
+from pma_gym.model import ops
 from pma_gym.params import PMAParams
 
 
 def vertical_load_force(z: Any, params: PMAParams) -> Any:
     """Weight of the vertically hung mass F_load = ms*g (thesis eq. 4.9), N; along +z."""
-    return params.ms * params.g * np.ones_like(z)
+    return params.ms * params.g * ops.ones_like(z)
 
 
 def joint_angle(z: Any, params: PMAParams) -> Any:
     """Joint angle alpha = 2*acos(1 + (z - z0)/L) (thesis eq. 4.42), rad."""
-    return 2.0 * np.arccos(1.0 + (z - params.z0) / params.L)
+    return 2.0 * ops.arccos(1.0 + (z - params.z0) / params.L)
 
 
 def joint_length(alpha: Any, params: PMAParams) -> Any:
@@ -32,13 +33,13 @@ def joint_external_force(z: Any, params: PMAParams) -> Any:
     sqrt(1 - w^2), so the force needs no trigonometric function of z (same value, faster).
     """
     w = 1.0 + (z - params.z0) / params.L
-    return params.ms * params.g * (2.0 * w * w - 1.0) / np.sqrt(1.0 - w * w)
+    return params.ms * params.g * (2.0 * w * w - 1.0) / ops.sqrt(1.0 - w * w)
 
 
 def joint_angle_rate(z: Any, zdot: Any, params: PMAParams) -> Any:
     """alpha_dot = -2*zdot / (L*sqrt(1 - (1 + (z - z0)/L)^2)) (thesis eq. 5.39), rad/s."""
     w = 1.0 + (z - params.z0) / params.L
-    return -2.0 * zdot / (params.L * np.sqrt(1.0 - w**2))
+    return -2.0 * zdot / (params.L * ops.sqrt(1.0 - w**2))
 
 
 def joint_external_force_rate(z: Any, zdot: Any, params: PMAParams) -> Any:

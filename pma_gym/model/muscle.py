@@ -18,6 +18,7 @@ from typing import Any
 
 import numpy as np
 
+from pma_gym.model import ops
 from pma_gym.params import PMAParams
 from pma_gym.validation import resolve
 
@@ -86,7 +87,7 @@ def physical_muscle_force_dz(p: Any, z: Any, params: PMAParams) -> Any:
 
 def physical_force_zero_length(params: PMAParams) -> Any:
     """Length where the physical force vanishes, h/sqrt(3), m: the lower end of its branch."""
-    return params.h / np.sqrt(3.0)
+    return params.h / ops.sqrt(3.0)
 
 
 def thesis_law_lengths(params: PMAParams) -> tuple[Any, Any]:

@@ -13,6 +13,7 @@ from typing import Any
 
 import numpy as np
 
+from pma_gym.model import ops
 from pma_gym.model.friction import FRICTIONS
 from pma_gym.model.integrators import INTEGRATORS
 from pma_gym.model.load import LOADS
@@ -41,9 +42,9 @@ def state_derivative(
     In slip zddot = (F_net - C*zdot)/ms; in stick the length is held (zdot = zddot = 0) and only
     the pressure evolves.
     """
-    moving = ~np.asarray(stuck)
-    v = np.where(moving, zdot, 0.0)
-    zddot = np.where(moving, slip_acceleration(f_net, v, params), 0.0)
+    moving = np.logical_not(stuck)
+    v = ops.where(moving, zdot, 0.0)
+    zddot = ops.where(moving, slip_acceleration(f_net, v, params), 0.0)
     return pressure_rate(p, z, v, mdot, params), v, zddot
 
 

@@ -8,6 +8,7 @@ from typing import Any
 
 import numpy as np
 
+from pma_gym.model import ops
 from pma_gym.params import PMAParams
 
 
@@ -15,10 +16,10 @@ def thesis_flow_function(p: Any, params: PMAParams) -> Any:
     """Flow function B(p) = a2*p^a4 - a3*p^a5 of the thesis valve (eq. 4.1-4.3, B.2), s^2/m^2.
 
     Evaluated as p^a4 * (a2 - a3*p): a5 = a4 + 1 by definition (A.23, A.24), so one power
-    instead of two, the same value up to rounding. ``np.power`` rather than ``**`` so that the
-    numba kernels can put their vectorisable power in its place (``pma_gym.model.fast_math``).
+    instead of two, the same value up to rounding. ``ops.power`` rather than ``**`` so that the
+    numba kernels use their vectorisable power (``pma_gym.model.ops``, ``fast_math``).
     """
-    return np.power(p, params.a4) * (params.a2 - params.a3 * p)
+    return ops.power(p, params.a4) * (params.a2 - params.a3 * p)
 
 
 def thesis_mass_flow(u: Any, p: Any, params: PMAParams) -> Any:
@@ -27,7 +28,7 @@ def thesis_mass_flow(u: Any, p: Any, params: PMAParams) -> Any:
     One formula charges and exhausts, so the pressure may fall below p0 (docs/model.md 1.6).
     """
     b = thesis_flow_function(p, params)
-    return params.a1 * u * np.sign(b) * np.sqrt(np.abs(b))
+    return params.a1 * u * np.sign(b) * ops.sqrt(np.abs(b))
 
 
 def _orifice_flow_density(r: Any, params: PMAParams) -> Any:
@@ -36,11 +37,11 @@ def _orifice_flow_density(r: Any, params: PMAParams) -> Any:
     Subsonic for r > b, choked (constant) for r <= b, b = (2/(eta+1))^(eta/(eta-1)).
     """
     eta, rt = params.eta, params.R * params.T
-    b = np.power(2 / (eta + 1), eta / (eta - 1))
-    rc = np.clip(r, b, 1.0)  # the subsonic branch evaluated at the choking ratio is the choked value
+    b = ops.power(2 / (eta + 1), eta / (eta - 1))
+    rc = ops.clip(r, b, 1.0)  # the subsonic branch evaluated at the choking ratio is the choked value
     # r^(2/eta) >= r^((eta+1)/eta) on [b, 1]; the floor only guards rounding next to r = 1
-    bracket = np.power(rc, 2 / eta) - np.power(rc, (eta + 1) / eta)
-    return np.sqrt(np.maximum(2 * eta / (rt * (eta - 1)) * bracket, 0.0))
+    bracket = ops.power(rc, 2 / eta) - ops.power(rc, (eta + 1) / eta)
+    return ops.sqrt(np.maximum(2 * eta / (rt * (eta - 1)) * bracket, 0.0))
 
 
 def physical_mass_flow(u: Any, p: Any, params: PMAParams) -> Any:
@@ -51,10 +52,10 @@ def physical_mass_flow(u: Any, p: Any, params: PMAParams) -> Any:
     gas flows the other way through the same orifice, so the pressure stays in [p0, ps].
     """
     area = params.c * np.abs(u)
-    p_side = np.where(u >= 0, params.ps, params.p0)  # the port the muscle is connected to
+    p_side = ops.where(u >= 0, params.ps, params.p0)  # the port the muscle is connected to
     p_up = np.maximum(p_side, p)
     p_down = np.minimum(p_side, p)
-    direction = np.where(p_side >= p, 1.0, -1.0)  # + into the muscle
+    direction = ops.where(p_side >= p, 1.0, -1.0)  # + into the muscle
     return direction * area * p_up * _orifice_flow_density(p_down / p_up, params)
 
 
