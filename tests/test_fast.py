@@ -50,6 +50,7 @@ def test_compiled_model_functions_equal_numpy(load: str, valve: str) -> None:
 def test_model_functions_compile_as_written() -> None:
     """The compiled function is the model's own (no copy), and its callees resolve by their names."""
     from pma_gym.model import plant
+    from pma_gym.model.friction import never_stuck
 
     compiled = fast.jit_model(plant.state_derivative)
     assert compiled.py_func is plant.state_derivative
@@ -57,6 +58,7 @@ def test_model_functions_compile_as_written() -> None:
     # stuck: the length is held, only the pressure moves (thesis 4.30-4.33)
     pdot, v, acc = compiled(2e5, 0.07, 0.01, 1e-4, 3.0, True, par)
     assert (v, acc) == (0.0, 0.0) and pdot == plant.pressure_rate(2e5, 0.07, 0.0, 1e-4, PMAParams())
+    assert fast.jit_model(never_stuck)(0.0, 0.0, par) is False  # a bool on one plant, as Karnopp's test
 
 
 def test_primitives_on_one_plant_mean_numpy() -> None:

@@ -8,8 +8,8 @@ Python functions*, as they are written, for one plant as floats:
   calls it by its own name and numba resolves what it calls (other model functions, numpy) as it
   resolves any global; ``jit_model(fn)`` is ``numba.njit`` of ``fn`` itself;
 * the few array idioms whose meaning on one plant is not numpy's go through the primitives of
-  ``pma_gym.model.ops`` (``where``, ``clip``, ``ones_like``, ``nan_to_num``, ``power``, ``sqrt``,
-  ``arccos``): numpy's functions there, and here numba implementations registered once
+  ``pma_gym.model.ops`` (``where``, ``clip``, ``ones_like``, ``false_like``, ``nan_to_num``, ``power``,
+  ``sqrt``, ``arccos``): numpy's functions there, and here numba implementations registered once
   (``numba.extending.overload``): ``a if cond else b`` for ``where``, ``fast_math``'s vectorisable
   ``power``, ``sqrt`` and ``arccos``; ``ops`` is also the rules' array namespace (``scalar_np``);
 * ``PMAParams`` is a namedtuple ``ParTuple`` with the same attribute names (the fields of Table
@@ -159,6 +159,11 @@ if HAVE_NUMBA:
     def _ones_like(x):
         if _scalars(x):
             return lambda x: 1.0
+
+    @overload(ops.false_like, jit_options=_JIT)
+    def _false_like(x):
+        if _scalars(x):
+            return lambda x: False
 
     @overload(ops.nan_to_num, jit_options=_JIT)
     def _nan_to_num(x):

@@ -12,6 +12,7 @@ from typing import Any
 
 import numpy as np
 
+from pma_gym.model import ops
 from pma_gym.params import PMAParams
 
 
@@ -22,7 +23,7 @@ def viscous_friction_force(zdot: Any, params: PMAParams) -> Any:
 
 def never_stuck(zdot: Any, f_net: Any, params: PMAParams) -> Any:
     """The viscous law has no stick phase."""
-    return np.zeros(np.shape(zdot), dtype=bool)
+    return ops.false_like(zdot)
 
 
 def below_thresholds(rate: Any, load: Any, rate_thr: Any, load_thr: Any) -> Any:

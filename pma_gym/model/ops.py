@@ -2,13 +2,14 @@
 
 The model's functions (``pma_gym.model``) and the step's rules are numpy code over any batch
 shape. numba compiles them for one plant, as floats, where most numpy calls (``np.abs``,
-``np.sign``, ``np.maximum``, ``np.sin``, ...) mean what they mean on arrays. The idioms below do
-not: ``np.where`` and ``np.clip`` would allocate an array per call, ``np.ones_like`` and
-``np.nan_to_num`` need an array, and numba's ``np.power``, ``np.sqrt``, ``np.arccos`` call the C
-library one element at a time, which keeps a loop over plants from running as SIMD code. So the
-model calls them through this module: here each is numpy's function, and ``pma_gym.model.fast``
-registers its scalar meaning with numba once (``a if cond else b`` for ``where``, and
-``fast_math``'s vectorisable ``power``, ``sqrt``, ``arccos``).
+``np.sign``, ``np.maximum``, ``np.sin``, ...) mean what they mean on arrays. The idioms here do
+not: numba's ``np.where`` and ``np.clip`` return arrays, ``np.ones_like``, ``np.zeros`` of a
+shape and ``np.nan_to_num`` need or make one, and numba's ``np.power``, ``np.sqrt`` and
+``np.arccos`` call the C library one element at a time, which keeps a loop over plants from
+running as SIMD code. So the model calls them through this module: here each is numpy's
+function, and ``pma_gym.model.fast`` registers its meaning for one plant with numba once
+(``a if cond else b`` for ``where``; ``fast_math``'s vectorisable ``power``, ``sqrt``,
+``arccos``).
 
 ``abs``, ``isfinite`` and ``minimum`` are numpy's own, which numba compiles for floats as they
 are; they are here so that this module is the whole array namespace of the step's rules
@@ -21,8 +22,8 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["abs", "arccos", "clip", "isfinite", "minimum", "nan_to_num", "ones_like", "power", "sqrt",
-           "where"]
+__all__ = ["abs", "arccos", "clip", "false_like", "isfinite", "minimum", "nan_to_num", "ones_like", "power",
+           "sqrt", "where"]
 
 abs = np.abs  # noqa: A001 - the array namespace's name
 isfinite = np.isfinite
@@ -42,6 +43,11 @@ def clip(x: Any, lo: Any, hi: Any) -> Any:
 def ones_like(x: Any) -> Any:
     """``np.ones_like(x)``; on one plant the float 1.0."""
     return np.ones_like(x)
+
+
+def false_like(x: Any) -> Any:
+    """``np.zeros(np.shape(x), dtype=bool)``; on one plant the bool False."""
+    return np.zeros(np.shape(x), dtype=bool)
 
 
 def nan_to_num(x: Any) -> Any:
