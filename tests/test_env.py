@@ -174,10 +174,11 @@ def test_reference_cache_stays_bounded_over_a_long_episode():
     memory does not grow with the episode (at dt = 1e-5 s a 9 s scenario has 900,000 steps)."""
     env = gym.make("pma_gym/PMALength-v0", dt=1e-5).unwrapped
     env.reset(seed=0)
-    for _ in range(3 * env._REF_CHUNK + 7):
+    size = env._rows.CHUNK
+    for _ in range(3 * size + 7):
         env.step(np.zeros(1, dtype=np.float32))
-    chunk, rows = env._ref_chunk
-    assert chunk == 3 and len(rows) == env._REF_CHUNK
+    key, rows, k0 = env._rows._chunk
+    assert key[0] == 3 and k0 == 3 * size and len(rows) == size
 
 
 # a plant kind made here, not in pma_gym.plants.PLANTS: the length plant with its output centred at

@@ -261,7 +261,7 @@ def test_reset_mask_and_options() -> None:
     obs, info = env.reset(options={"reset_mask": np.array([False, True, False])})
     assert info["_t"].tolist() == [False, True, False] and info["t"][1] == 0.0
     assert np.array_equal(obs[[0, 2]], last[[0, 2]]) and not np.array_equal(obs[1], last[1])
-    assert env._k.tolist() == [6, 0, 6]
+    assert env._rows.k.tolist() == [6, 0, 6]
     obs, info = env.reset(options={"state": (2.0e5, 0.066, 0.0)})
     assert np.allclose(info["z"], 0.066)
 
@@ -302,7 +302,7 @@ def test_bad_actions_and_order() -> None:
     with pytest.raises(ValueError, match="reset option"):
         env.reset(options={"colour": 1})
     obs, r, *_ = env.step(np.array([[99.0], [-99.0]]))  # clipped to u_max, like the single env
-    assert env._u.tolist() == [5.0, -5.0]
+    assert env._rows.u.tolist() == [5.0, -5.0]
 
 
 # ---------------------------------------------------------------- SB3 adapter

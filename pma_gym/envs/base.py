@@ -1,10 +1,11 @@
 """The shared single-plant Gymnasium env; ``length.py`` and ``joint.py`` fix the plant kind.
 
-The env is the one-plant case of the batched env: both check options and actions, keep the
-parameters and their schedule and build ``info`` with ``pma_gym.envs.engine`` (here for row 0),
-and step with ``pma_gym.envs.backend``'s stepper (integrator, then the rules of
-``pma_gym.envs.rules``; its compiled one-plant call). This class adds the Gymnasium interface,
-the reference on the time grid and the scalar ``info``.
+The env is the one-plant case of the batched env: both check options and actions and build
+``info`` with ``pma_gym.envs.engine``, hold their episodes' state, parameters, schedule,
+reference and rig in ``pma_gym.envs.rows.Rows`` (here one row, row 0), and step with
+``pma_gym.envs.backend``'s stepper (integrator, then the rules of ``pma_gym.envs.rules``; its
+compiled one-plant call). This class adds the Gymnasium interface and the scalar ``info``; it
+keeps row 0's step state as Python floats for the one-plant call.
 """
 
 from __future__ import annotations
@@ -17,8 +18,9 @@ from gymnasium import spaces
 
 from pma_gym.envs import rules
 from pma_gym.envs.backend import select_backend, stepper
-from pma_gym.envs.engine import ParamTable, check_options, one_action, step_info
+from pma_gym.envs.engine import check_options, one_action, step_info
 from pma_gym.envs.episode import EnvSettings, pick_scenario, start_episode
+from pma_gym.envs.rows import Rows
 from pma_gym.params import PMAParams
 from pma_gym.plants import PLANTS, PlantKind
 from pma_gym.scenarios import Scenario, get_scenario
@@ -98,11 +100,11 @@ class PMAEnv(gym.Env):
         # the step's constant arguments, before and after the per-step ones
         self._consts = ((self.dt, self.substeps),
                         (self._scale, self.u_max, self.weights, self.termination_penalty))
-        self._par = ParamTable(1)  # the parameters acting now, packed for the step, and their steps
+        self._rig = cfg.rig()
+        self._rows = Rows(cfg, 1, self._rig)  # the batched core's episode state, one row
+        self._par = self._rows.par  # the parameters acting now, packed for the step, and their steps
         self._params_info: tuple[int, dict] = (-1, {})  # info["params"] of the table's version
         self.params: PMAParams | None = None  # the parameters acting now (row 0 of the table)
-        self._ref_chunk: tuple[int, list] = (-1, [])
-        self._rig = cfg.rig()
         self.sensors, self.valve_dynamics = self._rig.sensors, self._rig.valve
         self.obs_names = self._rig.obs_names  # without the rates where no sensor measures them
         self.action_space = spaces.Box(-self.u_max, self.u_max, (1,), dtype=np.float32)
@@ -126,13 +128,15 @@ class PMAEnv(gym.Env):
         self.scenario = None  # a failed reset leaves no episode to step
         state = options.get("state")
         ep = start_episode(self.settings, pick_scenario(source, self.np_random), state)
+        rows = self._rows
+        rows.rngs[0] = self.np_random
+        rows.start(0, ep)
+        rows.reset_rig()
+        # row 0's step state as Python values, for the one-plant call
         self.scenario, self.friction, self._n_steps = ep.scenario, ep.friction, ep.n_steps
-        self._par.start(0, ep.params, ep.schedule)
-        self._karnopp = self.friction == "karnopp"
-        self._ref_chunk = (-1, [])
+        self._karnopp = bool(rows.is_karnopp[0])
         self._k, self._u, self._reason = 0, 0.0, None
         self.state = ep.state
-        self._rig.reset(1, None, [self.np_random])
         obs, info = self._advance(0.0, at_reset=True)
         if self.render_mode == "human":
             self.render()
@@ -159,8 +163,8 @@ class PMAEnv(gym.Env):
         if self._params_info[0] != self._par.version:
             self.params = self._par.params[0]
             self._params_info = (self._par.version, self.params.as_dict())
-        ref = self._reference_at(k)
-        rig = self._rig
+        rows, rig = self._rows, self._rig
+        ref = rows.reference_at(k, self.dt)
         u_plant = u if rig.ideal_valve or at_reset else float(rig.valve_voltage(np.array([u]))[0])
         out = self._step_fn.single(*self.state, u, u_prev, u_plant, c_step, table, *self._consts[0],
                                    self._karnopp, at_reset, k, self._n_steps, *ref[0], *self._consts[1])
@@ -171,9 +175,7 @@ class PMAEnv(gym.Env):
         readings = None
         if rig.measured:  # the policy sees the readings
             args = (np.array([p]), np.array([y]), np.array(ref[0])[:, None], np.array([u]))
-            consts = (self.np_random, self._scale, self.u_max)
-            obs, p_m, y_m = rig.observe_reset(1, np.array([0]), *args, *consts) if at_reset else \
-                rig.observe(*args, *consts)
+            obs, p_m, y_m = rows.observe_reset(np.array([0]), *args) if at_reset else rows.observe(*args)
             obs, readings = obs[0], (float(p_m[0]), float(y_m[0]))
         info = step_info(self.kind, t, p, z, zdot, zddot, y, error, ref[1], ref[0],
                          dict(self._params_info[1]), self.params, bool(stuck), u, self.friction,
@@ -192,28 +194,6 @@ class PMAEnv(gym.Env):
         """Reference at t in output units and in length units (both with three derivatives)."""
         r = tuple(float(v) for v in self.scenario.reference(t))
         return r, tuple(float(v) for v in self.kind.reference_to_length(*r, self.params))
-
-    _REF_CHUNK = 256  # control steps of reference evaluated at once (one array call)
-
-    def _reference_at(self, k: int) -> tuple[tuple, tuple]:
-        """``reference(k*dt)``, evaluated on the time grid a chunk at a time; only the current
-        chunk is kept, so memory stays bounded however long the episode."""
-        if k > self._n_steps:
-            return self.reference(k * self.dt)
-        chunk = k // self._REF_CHUNK
-        if self._ref_chunk[0] != chunk:
-            k0 = chunk * self._REF_CHUNK
-            t = np.arange(k0, min(k0 + self._REF_CHUNK, self._n_steps + 1)) * self.dt
-            r = np.broadcast_arrays(*self.scenario.reference(t))
-            out = list(map(tuple, np.stack(r, axis=1).tolist()))
-            if self.kind.output_is_length:
-                rows = list(zip(out, out, strict=True))
-            else:
-                ln = self.kind.reference_to_length(*r, self.params)
-                ln = np.stack(np.broadcast_arrays(*ln), axis=1).tolist()
-                rows = list(zip(out, map(tuple, ln), strict=True))
-            self._ref_chunk = (chunk, rows)
-        return self._ref_chunk[1][k % self._REF_CHUNK]
 
     # ------------------------------------------------------------------ rendering
     def render(self):

@@ -39,15 +39,13 @@ from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from pma_gym.envs import engine, rules
+from pma_gym.envs import rules
 from pma_gym.envs.backend import select_backend, stepper
 from pma_gym.envs.base import check_seed
 from pma_gym.envs.batch_info import merge_info, scatter_info, take_info
-from pma_gym.envs.drawn import start_state
-from pma_gym.envs.engine import ParamTable, check_actions, check_options, per_env, readonly, step_info
+from pma_gym.envs.engine import check_actions, check_options, per_env, readonly, step_info
 from pma_gym.envs.episode import EnvSettings, pick_scenario, start_episode
-from pma_gym.envs.vector_reference import BatchedReference
-from pma_gym.model import fast
+from pma_gym.envs.rows import Rows
 from pma_gym.plants import PlantKind
 from pma_gym.scenarios import FixedScenarioSet, Scenario, get_scenario
 from pma_gym.validation import check_positive
@@ -135,29 +133,15 @@ class PMAVectorEnv(VectorEnv):
         self._consts = (cfg.dt, cfg.substeps, cfg.kind.output_scale, cfg.u_max, cfg.weights,
                         cfg.termination_penalty)
 
-        # per-env state
-        self._rngs: list[np.random.Generator | None] = [None] * n
+        # per-env state: the episodes (``Rows``), their generators and seeds
+        self._rows = rows = Rows(cfg, n, self._rig)
+        self._rngs = rows.rngs
         self.np_random_seeds: list[int | None] = [None] * n
-        self._scenarios: list[Any] = [None] * n
         #: the start (``Episode``) of each fixed scenario given at construction, made at its first reset
         fixed = [s for src in self._sources
                  for s in (src.scenarios if isinstance(src, FixedScenarioSet) else [src])]
         self._starts: dict[int, Any] = {id(s): None for s in fixed if isinstance(s, Scenario)}
-        self._plant_model, self._base_column = cfg.plant_model, fast.pack_params(cfg.base_params)
-        self._par = ParamTable(n)  # the parameters acting now and their steps
-        self._table = self._par.table  # the same array, never replaced
-        self._cols = fast.par_columns(self._table)
-        self._is_karnopp = np.ones(n, dtype=bool)
-        self._friction_names = np.full(n, None, dtype=object)
-        self._scenario_names = np.full(n, None, dtype=object)
-        self._names_info: tuple[np.ndarray, np.ndarray] | None = None  # read-only copies for info
-        self._ref = BatchedReference(n)
-        self._ref_len = np.zeros((4, n))
-        self._ref_len_version: tuple = (-1, -1)
-        self._p, self._z, self._zdot = np.zeros(n), np.full(n, 0.065), np.zeros(n)
-        self._u = np.zeros(n)
-        self._k = np.zeros(n, dtype=np.int64)
-        self._n_steps = np.ones(n, dtype=np.int64)
+        self._par, self._table = rows.par, rows.table  # the parameters acting now and their steps
         self._autoreset = np.zeros(n, dtype=bool)
         self._started = False
         self._true = readonly(np.ones(n, dtype=bool))
@@ -184,7 +168,7 @@ class PMAVectorEnv(VectorEnv):
             else:
                 self._reset_env(i, source, options["state"][i] if "state" in options else None)
         for source, rows in batches.values():
-            self._start_draws(np.array(rows), source.draw([self._rngs[i] for i in rows]))
+            self._rows.start_drawn(np.array(rows), source.draw([self._rngs[i] for i in rows]))
 
     def _reset_env(self, i: int, source: Any, state: Any) -> None:
         """Start a new episode in env i, as the single env's reset does (``start_episode``); the
@@ -195,90 +179,32 @@ class PMAVectorEnv(VectorEnv):
             ep = start_episode(self.settings, scenario, state)
             if state is None and id(scenario) in self._starts:
                 self._starts[id(scenario)] = ep
-        self._scenarios[i] = ep.scenario
-        self._par.start(i, ep.params, ep.schedule)
-        self._is_karnopp[i] = ep.friction == "karnopp"
-        self._friction_names[i] = ep.friction
-        self._scenario_names[i] = ep.scenario.name
-        self._names_info = None
-        self._ref.set(i, ep.scenario.reference)
-        self._p[i], self._z[i], self._zdot[i] = ep.state
-        self._u[i] = 0.0
-        self._k[i] = 0
-        self._n_steps[i] = ep.n_steps
-
-    def _start_draws(self, ix: np.ndarray, d: Any) -> None:
-        """Start the episodes a sampler drew as arrays (``d``, one row per env of ``ix``)."""
-        old_geometry = self._table[engine.GEOMETRY][:, ix]
-        n_steps, p = start_state(self.settings, self._plant_model, self._base_column, self._table, ix, d)
-        self._par.start_drawn(ix, d, not np.array_equal(old_geometry, self._table[engine.GEOMETRY][:, ix]))
-        friction = self.settings.friction or "karnopp"
-        for k, i in enumerate(ix):
-            self._scenarios[i] = (d, k)
-        self._is_karnopp[ix] = friction == "karnopp"
-        self._friction_names[ix] = friction
-        self._scenario_names[ix] = d.name
-        self._names_info = None
-        self._ref.set_terms(ix, d.reference)
-        self._p[ix], self._z[ix], self._zdot[ix] = p, d.z_init, 0.0
-        self._u[ix] = 0.0
-        self._k[ix] = 0
-        self._n_steps[ix] = n_steps
-
-    def _references(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Reference of every env at its time, in output and in length units, each (4, N)."""
-        ref_out = self._ref(t)
-        if self.kind.output_is_length:
-            return ref_out, ref_out
-        if self._ref_len_version != (self._ref.version, self._par.geometry_version):
-            self._ref_len = np.stack(self.kind.reference_to_length(*ref_out, self._cols))  # static rows
-            self._ref_len_version = (self._ref.version, self._par.geometry_version)
-            return ref_out, self._ref_len.copy()
-        ref_len = self._ref_len.copy()
-        dyn = self._ref.dynamic
-        if dyn.size == self.num_envs:
-            ref_len[:] = self.kind.reference_to_length(*ref_out, self._cols)
-        elif dyn.size:
-            geom = fast.par_columns(self._table[:, dyn])
-            ref_len[:, dyn] = self.kind.reference_to_length(*ref_out[:, dyn], geom)
-        return ref_out, ref_len
+        self._rows.start(i, ep)
 
     def _observe_reset(self, ix: np.ndarray) -> tuple[np.ndarray, dict]:
         """Observation and info of the envs ``ix`` just reset: the shared step with ``at_reset``."""
+        rows = self._rows
         table = self._table[:, ix]
-        ref_out = self._ref(self._k * self.dt, ix)
-        ref_len = ref_out if self.kind.output_is_length else \
-            np.stack(self.kind.reference_to_length(*ref_out, fast.par_columns(table)))
-        sub = (self._p[ix], self._z[ix], self._zdot[ix], self._u[ix], self._u[ix], self._u[ix])
-        out = self._step_fn.step(*sub, table, table, self._is_karnopp[ix], np.ones(len(ix), dtype=bool),
-                                 self._k[ix], self._n_steps[ix], ref_out, self._consts)
+        ref_out, ref_len = rows.references_of(ix, rows.k * self.dt)
+        sub = (rows.p[ix], rows.z[ix], rows.zdot[ix], rows.u[ix], rows.u[ix], rows.u[ix])
+        out = self._step_fn.step(*sub, table, table, rows.is_karnopp[ix], np.ones(len(ix), dtype=bool),
+                                 rows.k[ix], rows.n_steps[ix], ref_out, self._consts)
         code, stuck, _, _, _, zddot, y, error = out[:8]
         obs, readings = out[-1], None
         if self._rig.measured:
-            obs, *readings = self._rig.observe_reset(
-                self.num_envs, ix, self._p[ix], y, ref_out, self._u[ix], [self._rngs[i] for i in ix],
-                self._consts[2], self.u_max)
-        info = self._build_info(ix, self._k[ix] * self.dt, ref_out.T, ref_len.T, stuck, zddot, y, error, code,
-                                self._u[ix], readings)
+            obs, *readings = rows.observe_reset(ix, rows.p[ix], y, ref_out, rows.u[ix])
+        info = self._build_info(ix, rows.k[ix] * self.dt, ref_out.T, ref_len.T, stuck, zddot, y, error, code,
+                                rows.u[ix], readings)
         return obs, info
-
-    def _names_dict(self, ix: Any) -> tuple[np.ndarray, np.ndarray]:
-        """``info["friction"]`` and ``info["scenario"]``: copies, read-only and kept until a reset
-        changes them (copying object arrays costs more than the rest of ``info``)."""
-        if not isinstance(ix, slice):
-            return self._friction_names[ix], self._scenario_names[ix]
-        if self._names_info is None:
-            names = (self._friction_names, self._scenario_names)
-            self._names_info = tuple(readonly(a.copy()) for a in names)
-        return self._names_info
 
     def _build_info(self, ix, t, ref_out, ref_len, stuck, zddot, y, error, code, u_plant,
                     readings) -> dict[str, Any]:
-        p, z, zdot, u = self._p[ix], self._z[ix], self._zdot[ix], self._u[ix]
+        rows = self._rows
+        p, z, zdot, u = rows.p[ix], rows.z[ix], rows.zdot[ix], rows.u[ix]
         m = p.shape[0]
         true = self._true if m == self.num_envs else np.ones(m, dtype=bool)
         info = step_info(self.kind, t, p.copy(), z.copy(), zdot.copy(), zddot, y, error, ref_len, ref_out,
-                         *self._par.info(ix, true), stuck, u.copy(), *self._names_dict(ix),
+                         *self._par.info(ix, true), stuck, u.copy(), *rows.names(ix),
                          None if self._rig.ideal_valve else u_plant.copy(), readings)
         if self._rig.drawn:  # the figures of the rigs drawn for these episodes
             info["rig"] = {**(fig := self._rig.figures(ix)), **{"_" + k: true for k in fig}}
@@ -312,7 +238,7 @@ class PMAVectorEnv(VectorEnv):
             raise ValueError("options['reset_mask'] needs a full reset first")
         ix = np.flatnonzero(mask)
         self._reset_rows(ix, seeds, options)
-        self._rig.reset(n, None if len(ix) == n else mask, self._rngs)
+        self._rows.reset_rig(None if len(ix) == n else mask)
         self._started = True
         self._autoreset[ix] = False
         obs, info = self._observe_reset(ix)
@@ -339,22 +265,22 @@ class PMAVectorEnv(VectorEnv):
         if resetting.any():
             self._reset_rows(np.flatnonzero(resetting), None, {})
             u = np.where(resetting, 0.0, u)
-            self._rig.reset(n, resetting, self._rngs)
+            self._rows.reset_rig(resetting)
+        rows = self._rows
         u_plant = self._rig.valve_voltage(u)
-        u_prev = self._u
-        self._u = u
-        self._k += ~resetting
-        c_step = self._par.advance(self._k * self.dt)  # new values act from the step's end on
-        t = self._k * self.dt
-        ref_out, ref_len = self._references(t)
-        code, stuck, self._p, self._z, self._zdot, zddot, y, error, reward, terminated, truncated, obs = \
-            self._step_fn.step(self._p, self._z, self._zdot, u, u_prev, u_plant, c_step, self._table,
-                               self._is_karnopp, resetting, self._k, self._n_steps, ref_out, self._consts,
+        u_prev = rows.u
+        rows.u = u
+        rows.k += ~resetting
+        c_step = self._par.advance(rows.k * self.dt)  # new values act from the step's end on
+        t = rows.k * self.dt
+        ref_out, ref_len = rows.references(t)
+        code, stuck, rows.p, rows.z, rows.zdot, zddot, y, error, reward, terminated, truncated, obs = \
+            self._step_fn.step(rows.p, rows.z, rows.zdot, u, u_prev, u_plant, c_step, self._table,
+                               rows.is_karnopp, resetting, rows.k, rows.n_steps, ref_out, self._consts,
                                self.threads)
         readings = None
         if self._rig.measured:
-            obs, *readings = self._rig.observe(self._p, y, ref_out, u, self._rngs, self._consts[2],
-                                               self.u_max, fresh=resetting)
+            obs, *readings = rows.observe(rows.p, y, ref_out, u, fresh=resetting)
         info = self._build_info(slice(None), t, ref_out.T, ref_len.T, stuck, zddot, y, error, code, u_plant,
                                 readings)
         done = terminated | truncated
@@ -365,7 +291,7 @@ class PMAVectorEnv(VectorEnv):
                 final_obs[i] = obs[i].copy()
             final_info = scatter_info(take_info(info, dix), dix, n)
             self._reset_rows(dix, None, {})
-            self._rig.reset(n, done, self._rngs)
+            self._rows.reset_rig(done)
             robs, rinfo = self._observe_reset(dix)
             obs[dix] = robs
             info = merge_info(info, rinfo, dix, n)
@@ -376,17 +302,10 @@ class PMAVectorEnv(VectorEnv):
         return obs, reward, terminated, truncated, info
 
     # ------------------------------------------------------------------ access
-    def _scenario(self, i: int) -> Any:
-        """Env i's scenario; a drawn episode becomes a ``Scenario`` object when first asked for."""
-        if isinstance(self._scenarios[i], tuple):
-            draws, k = self._scenarios[i]
-            self._scenarios[i] = draws.scenario(k)
-        return self._scenarios[i]
-
     @property
     def scenarios(self) -> list[Any]:
         """The scenario each env currently runs."""
-        return [self._scenario(i) for i in range(self.num_envs)]
+        return [self._rows.scenario(i) for i in range(self.num_envs)]
 
     def get_attr(self, name: str) -> tuple:
         """Per-env values of an attribute of the single-env interface (``scenario``, ``params``,

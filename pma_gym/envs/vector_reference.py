@@ -13,6 +13,8 @@ The terms of a kind are summed left to right after the constants, as ``Sum`` doe
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from pma_gym.references import Constant, Reference, Sinusoid, SmoothStep, SmoothTerms, Sum, _Clamped
@@ -140,6 +142,33 @@ class BatchedReference:
         self.dynamic = np.flatnonzero(dyn)
         self._built = self.version
 
+    def grid(self, i: int, t: np.ndarray) -> np.ndarray:
+        """Env ``i``'s reference at the times ``t`` (a time grid, (m,)): array (4, m), each value
+        as ``__call__`` gives it at that time (the single env's reference, a chunk at a time)."""
+        if self._built != self.version:
+            self._build()
+        if i in self.other:
+            return np.stack(np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in self.refs[i](t))))
+        out = np.repeat(self.const[:, i:i + 1], t.size, axis=1)
+        for env_rows, batched, m in self._batched:
+            j = np.flatnonzero(env_rows == i)
+            if j.size:
+                fields = _KINDS[type(batched)][0]
+                one = _unchecked(type(batched), {f: getattr(batched, f)[j] for f in fields})
+                self._add(out, slice(None), one(t[:, None]), t.size, m)
+        return out
+
+    @staticmethod
+    def _add(out: np.ndarray, col: Any, vals: tuple, size: int, m: int) -> None:
+        """Add the m terms ``vals`` (each derivative (size, m) or broadcast to it) to ``out[:, col]``,
+        left to right, as ``Sum`` does."""
+        for d in range(4):
+            v = vals[d] if np.shape(vals[d]) == (size, m) else np.broadcast_to(vals[d], (size, m))
+            acc = out[d, col]
+            for j in range(m):
+                acc = acc + v[:, j]
+            out[d, col] = acc
+
     def __call__(self, t: np.ndarray, rows: np.ndarray | None = None) -> np.ndarray:
         """References of all envs at their times ``t`` (shape (N,)): array (4, N); with ``rows``
         only those envs' (4, len(rows)), each value as the full call gives it."""
@@ -160,14 +189,7 @@ class BatchedReference:
                 env_rows, col = env_rows[keep], col[keep]
                 fields = _KINDS[type(batched)][0]
                 batched = _unchecked(type(batched), {f: getattr(batched, f)[keep] for f in fields})
-            vals = batched(t[env_rows, None])
-            for d in range(4):
-                v = vals[d] if np.shape(vals[d]) == (env_rows.size, m) else \
-                    np.broadcast_to(vals[d], (env_rows.size, m))
-                acc = out[d, col]
-                for j in range(m):
-                    acc = acc + v[:, j]
-                out[d, col] = acc
+            self._add(out, col, batched(t[env_rows, None]), env_rows.size, m)
         for i in self.other:
             k = i if where is None else where[i]
             if k >= 0:
