@@ -177,8 +177,8 @@ def test_reference_cache_stays_bounded_over_a_long_episode():
     size = env._rows.CHUNK
     for _ in range(3 * size + 7):
         env.step(np.zeros(1, dtype=np.float32))
-    key, rows, k0 = env._rows._chunk
-    assert key[0] == 3 and k0 == 3 * size and len(rows) == size
+    lo, hi, *_, rows = env._rows._chunk
+    assert (lo, hi) == (3 * size, 4 * size) and len(rows) == size
 
 
 # a plant kind made here, not in pma_gym.plants.PLANTS: the length plant with its output centred at

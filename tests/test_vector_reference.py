@@ -101,3 +101,23 @@ def test_some_rows_alone_are_those_rows_of_the_full_call_exactly():
     full = batched(t)
     for rows in (np.array([0, 5, 13, 16]), np.array([len(refs) - 1]), np.arange(len(refs))[::-2]):
         assert np.array_equal(batched(t, rows), full[:, rows])
+
+
+def test_one_env_on_a_time_grid_equals_each_reference_and_the_batched_call():
+    """``grid`` (the single env's reference, a chunk of its time grid at once) gives env i's
+    reference at each time of the grid: that reference's own values, and exactly what the batched
+    call gives env i at that time."""
+    refs = mixed_references(4)
+    batched = BatchedReference(len(refs))
+    for i, ref in enumerate(refs):
+        batched.set(i, ref)
+    t = np.arange(0, 9001, 37) * 1e-3
+    for i, ref in enumerate(refs):
+        got = batched.grid(i, t)
+        assert got.shape == (4, t.size)
+        own = np.array([[float(v) for v in ref(float(ti))] for ti in t]).T
+        np.testing.assert_allclose(got, own, rtol=1e-12, atol=1e-12)
+        if flatten(ref) is not None:  # the batched call runs these as arrays too: the same floats
+            for j in (0, 17, t.size - 1):
+                times = np.full(len(refs), t[j])
+                assert np.array_equal(got[:, j], batched(times)[:, i])

@@ -41,7 +41,8 @@ class Rows:
         self.ref = BatchedReference(n)
         self._ref_len = np.zeros((4, n))
         self._ref_len_version: tuple = (-1, -1)
-        self._chunk: tuple[tuple, list, int] = ((), [], 0)  # row 0's reference on a chunk of the time grid
+        #: row 0's reference on steps [lo, hi) of the time grid: (lo, hi, the versions it is of, values)
+        self._chunk: tuple[int, int, int, int, list] = (0, 0, -1, -1, [])
         self.p, self.z, self.zdot = np.zeros(n), np.full(n, 0.065), np.zeros(n)
         self.u = np.zeros(n)
         self.k = np.zeros(n, dtype=np.int64)
@@ -133,22 +134,22 @@ class Rows:
         """Row 0's reference at step k (time k*dt), in output and in length units, as tuples of
         floats: evaluated on the time grid a chunk of steps at a time (``BatchedReference.grid``);
         only the current chunk is kept, so memory stays bounded however long the episode."""
+        lo, hi, version, geometry, rows = self._chunk
+        if lo <= k < hi and version == self.ref.version and geometry == self.par.geometry_version:
+            return rows[k - lo]
         n_steps = int(self.n_steps[0])
-        chunk = k // self.CHUNK if k <= n_steps else -k  # past the end (stepping on): one step at a time
-        key = (chunk, n_steps, self.ref.version, self.par.geometry_version)
-        if self._chunk[0] != key:
-            k0 = chunk * self.CHUNK if k <= n_steps else k
-            k1 = min(k0 + self.CHUNK, n_steps + 1) if k <= n_steps else k + 1
-            ref_out = self.ref.grid(0, np.arange(k0, k1) * dt)
-            out = list(map(tuple, ref_out.T.tolist()))
-            if self.kind.output_is_length:
-                rows = list(zip(out, out, strict=True))
-            else:
-                ln = self.kind.reference_to_length(*ref_out, fast.par_columns(self.table[:, :1]))
-                ln = np.stack(np.broadcast_arrays(*ln), axis=1).tolist()
-                rows = list(zip(out, map(tuple, ln), strict=True))
-            self._chunk = (key, rows, k0)
-        return self._chunk[1][k - self._chunk[2]]
+        lo, hi = (k, k + 1) if k > n_steps else \
+            (k - k % self.CHUNK, min(k - k % self.CHUNK + self.CHUNK, n_steps + 1))  # past the end: one step
+        ref_out = self.ref.grid(0, np.arange(lo, hi) * dt)
+        out = list(map(tuple, ref_out.T.tolist()))
+        if self.kind.output_is_length:
+            rows = list(zip(out, out, strict=True))
+        else:
+            ln = self.kind.reference_to_length(*ref_out, fast.par_columns(self.table[:, :1]))
+            ln = np.stack(np.broadcast_arrays(*ln), axis=1).tolist()
+            rows = list(zip(out, map(tuple, ln), strict=True))
+        self._chunk = (lo, hi, self.ref.version, self.par.geometry_version, rows)
+        return rows[k - lo]
 
     # ------------------------------------------------------------------ the rig
     def reset_rig(self, mask: Any = None) -> None:
