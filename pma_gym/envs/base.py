@@ -111,7 +111,16 @@ class PMAEnv(gym.Env):
         self.observation_space = spaces.Box(-rules.OBS_BOUND, rules.OBS_BOUND, (len(self.obs_names),),
                                             dtype=np.float32)
         self._renderer = None
-        self.scenario: Scenario | None = None
+
+    @property
+    def scenario(self) -> Scenario | None:
+        """The scenario of the current episode (None before a reset succeeded)."""
+        return self._rows.scenarios[0]
+
+    @property
+    def friction(self) -> str | None:
+        """The friction law of the current episode."""
+        return self._rows.friction_names[0]
 
     @property
     def t(self) -> float:
@@ -125,16 +134,14 @@ class PMAEnv(gym.Env):
         source = self._source
         if "scenario" in options:
             source = get_scenario(options["scenario"], self.plant_kind)
-        self.scenario = None  # a failed reset leaves no episode to step
-        state = options.get("state")
-        ep = start_episode(self.settings, pick_scenario(source, self.np_random), state)
         rows = self._rows
+        rows.scenarios[0] = None  # a failed reset leaves no episode to step
+        ep = start_episode(self.settings, pick_scenario(source, self.np_random), options.get("state"))
         rows.rngs[0] = self.np_random
         rows.start(0, ep)
         rows.reset_rig()
         # row 0's step state as Python values, for the one-plant call
-        self.scenario, self.friction, self._n_steps = ep.scenario, ep.friction, ep.n_steps
-        self._karnopp = bool(rows.is_karnopp[0])
+        self._n_steps, self._karnopp = ep.n_steps, bool(rows.is_karnopp[0])
         self._k, self._u, self._reason = 0, 0.0, None
         self.state = ep.state
         obs, info = self._advance(0.0, at_reset=True)
@@ -192,7 +199,7 @@ class PMAEnv(gym.Env):
 
     def reference(self, t: float) -> tuple[tuple, tuple]:
         """Reference at t in output units and in length units (both with three derivatives)."""
-        r = tuple(float(v) for v in self.scenario.reference(t))
+        r = tuple(self._rows.ref.grid(0, np.array([float(t)]))[:, 0].tolist())
         return r, tuple(float(v) for v in self.kind.reference_to_length(*r, self.params))
 
     # ------------------------------------------------------------------ rendering
