@@ -177,7 +177,7 @@ def test_reference_cache_stays_bounded_over_a_long_episode():
     size = env._rows.CHUNK
     for _ in range(3 * size + 7):
         env.step(np.zeros(1, dtype=np.float32))
-    lo, hi, *_, rows = env._rows._chunk
+    lo, hi, rows = env._ref_chunk
     assert (lo, hi) == (3 * size, 4 * size) and len(rows) == size
 
 

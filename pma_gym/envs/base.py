@@ -105,6 +105,9 @@ class PMAEnv(gym.Env):
         self._par = self._rows.par  # the parameters acting now, packed for the step, and their steps
         self._params_info: tuple[int, dict] = (-1, {})  # info["params"] of the table's version
         self.params: PMAParams | None = None  # the parameters acting now (row 0 of the table)
+        #: row 0's reference on steps [lo, hi): (lo, hi, values); only the current chunk is kept,
+        #: so memory stays bounded however long the episode
+        self._ref_chunk: tuple[int, int, list] = (0, 0, [])
         self.sensors, self.valve_dynamics = self._rig.sensors, self._rig.valve
         self.obs_names = self._rig.obs_names  # without the rates where no sensor measures them
         self.action_space = spaces.Box(-self.u_max, self.u_max, (1,), dtype=np.float32)
@@ -142,6 +145,7 @@ class PMAEnv(gym.Env):
         rows.reset_rig()
         # row 0's step state as Python values, for the one-plant call
         self._n_steps, self._karnopp = ep.n_steps, bool(rows.is_karnopp[0])
+        self._names = (rows.friction_names[0], rows.scenario_names[0])  # info["friction"], info["scenario"]
         self._k, self._u, self._reason = 0, 0.0, None
         self.state = ep.state
         obs, info = self._advance(0.0, at_reset=True)
@@ -167,11 +171,15 @@ class PMAEnv(gym.Env):
         k = self._k if at_reset else self._k + 1
         t, table = k * self.dt, self._par.table
         c_step = table if at_reset else self._par.advance(t)  # new values act from the step's end on
-        if self._params_info[0] != self._par.version:
+        rows, rig = self._rows, self._rig
+        if self._params_info[0] != self._par.version:  # a reset or a parameter step (maybe the geometry)
             self.params = self._par.params[0]
             self._params_info = (self._par.version, self.params.as_dict())
-        rows, rig = self._rows, self._rig
-        ref = rows.reference_at(k, self.dt)
+            self._ref_chunk = (0, 0, [])
+        lo, hi, chunk = self._ref_chunk
+        if not lo <= k < hi:
+            lo, hi, chunk = self._ref_chunk = rows.reference_chunk(k, self.dt)
+        ref = chunk[k - lo]
         u_plant = u if rig.ideal_valve or at_reset else float(rig.valve_voltage(np.array([u]))[0])
         out = self._step_fn.single(*self.state, u, u_prev, u_plant, c_step, table, *self._consts[0],
                                    self._karnopp, at_reset, k, self._n_steps, *ref[0], *self._consts[1])
@@ -185,8 +193,8 @@ class PMAEnv(gym.Env):
             obs, p_m, y_m = rows.observe_reset(np.array([0]), *args) if at_reset else rows.observe(*args)
             obs, readings = obs[0], (float(p_m[0]), float(y_m[0]))
         info = step_info(self.kind, t, p, z, zdot, zddot, y, error, ref[1], ref[0],
-                         dict(self._params_info[1]), self.params, bool(stuck), u, self.friction,
-                         self.scenario.name, None if rig.ideal_valve else u_plant, readings)
+                         dict(self._params_info[1]), self.params, bool(stuck), u, *self._names,
+                         None if rig.ideal_valve else u_plant, readings)
         if rig.drawn:  # the figures of the rig drawn for this episode
             info["rig"] = {k: v[0].item() for k, v in rig.figures(slice(0, 1)).items()}
         if self._reason is not None:

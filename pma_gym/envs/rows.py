@@ -41,8 +41,6 @@ class Rows:
         self.ref = BatchedReference(n)
         self._ref_len = np.zeros((4, n))
         self._ref_len_version: tuple = (-1, -1)
-        #: row 0's reference on steps [lo, hi) of the time grid: (lo, hi, the versions it is of, values)
-        self._chunk: tuple[int, int, int, int, list] = (0, 0, -1, -1, [])
         self.p, self.z, self.zdot = np.zeros(n), np.full(n, 0.065), np.zeros(n)
         self.u = np.zeros(n)
         self.k = np.zeros(n, dtype=np.int64)
@@ -130,26 +128,20 @@ class Rows:
 
     CHUNK = 256  # control steps of row 0's reference evaluated at once (one array call)
 
-    def reference_at(self, k: int, dt: float) -> tuple[tuple, tuple]:
-        """Row 0's reference at step k (time k*dt), in output and in length units, as tuples of
-        floats: evaluated on the time grid a chunk of steps at a time (``BatchedReference.grid``);
-        only the current chunk is kept, so memory stays bounded however long the episode."""
-        lo, hi, version, geometry, rows = self._chunk
-        if lo <= k < hi and version == self.ref.version and geometry == self.par.geometry_version:
-            return rows[k - lo]
+    def reference_chunk(self, k: int, dt: float) -> tuple[int, int, list[tuple[tuple, tuple]]]:
+        """Row 0's reference on the steps [lo, hi) of its time grid (times step*dt) around step k:
+        (lo, hi, per step its values in output and in length units as tuples of floats), from
+        ``BatchedReference.grid``; a chunk of ``CHUNK`` steps, one step past the episode's end."""
         n_steps = int(self.n_steps[0])
-        lo, hi = (k, k + 1) if k > n_steps else \
-            (k - k % self.CHUNK, min(k - k % self.CHUNK + self.CHUNK, n_steps + 1))  # past the end: one step
+        lo = k if k > n_steps else k - k % self.CHUNK
+        hi = k + 1 if k > n_steps else min(lo + self.CHUNK, n_steps + 1)
         ref_out = self.ref.grid(0, np.arange(lo, hi) * dt)
         out = list(map(tuple, ref_out.T.tolist()))
         if self.kind.output_is_length:
-            rows = list(zip(out, out, strict=True))
-        else:
-            ln = self.kind.reference_to_length(*ref_out, fast.par_columns(self.table[:, :1]))
-            ln = np.stack(np.broadcast_arrays(*ln), axis=1).tolist()
-            rows = list(zip(out, map(tuple, ln), strict=True))
-        self._chunk = (lo, hi, self.ref.version, self.par.geometry_version, rows)
-        return rows[k - lo]
+            return lo, hi, list(zip(out, out, strict=True))
+        ln = self.kind.reference_to_length(*ref_out, fast.par_columns(self.table[:, :1]))
+        ln = np.stack(np.broadcast_arrays(*ln), axis=1).tolist()
+        return lo, hi, list(zip(out, map(tuple, ln), strict=True))
 
     # ------------------------------------------------------------------ the rig
     def reset_rig(self, mask: Any = None) -> None:
