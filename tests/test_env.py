@@ -11,7 +11,7 @@ from gymnasium.utils.env_checker import check_env
 import pma_gym  # noqa: F401  (registers the ids)
 from pma_gym.envs import PMAEnv
 from pma_gym.plants import PLANTS
-from pma_gym.scenarios import Constant, Scenario
+from pma_gym.scenarios import Constant, Scenario, get_scenario
 
 IDS = ["pma_gym/PMALength-v0", "pma_gym/PMAJoint-v0"]
 INFO_KEYS = {"p", "z", "zdot", "zddot", "ref", "params", "stick", "u", "t"}
@@ -177,7 +177,7 @@ def test_reference_cache_stays_bounded_over_a_long_episode():
     size = env._rows.CHUNK
     for _ in range(3 * size + 7):
         env.step(np.zeros(1, dtype=np.float32))
-    lo, hi, rows = env._ref_chunk
+    lo, hi, rows, _ = env._ref_chunk
     assert (lo, hi) == (3 * size, 4 * size) and len(rows) == size
 
 
@@ -213,3 +213,17 @@ def test_plant_params_is_the_params_object_acting_now():
     assert info["t"] == pytest.approx(3.0) and info["plant_params"].ms == 1.0 == info["params"]["ms"]
     with pytest.raises(dataclasses.FrozenInstanceError):
         info["plant_params"].ms = 2.0
+
+
+def test_reference_follows_the_scenario_of_each_reset():
+    """The reference kept for the time grid is that of the current episode: after a reset to
+    another scenario (or back) the info's reference is that scenario's own at the step's time."""
+    env = gym.make("pma_gym/PMAJoint-v0", scenario="thesis-13").unwrapped
+    for name in ("thesis-13", "thesis-8", "thesis-8", "thesis-13"):
+        env.reset(seed=0, options={"scenario": name})
+        want = get_scenario(name, "joint").reference
+        for _ in range(100):  # within the first chunk of the time grid
+            _, _, term, _, info = env.step(np.zeros(1, dtype=np.float32))
+            assert info["ref_output"] == tuple(float(v) for v in want(info["t"]))
+            if term:
+                break

@@ -105,9 +105,9 @@ class PMAEnv(gym.Env):
         self._par = self._rows.par  # the parameters acting now, packed for the step, and their steps
         self._params_info: tuple[int, dict] = (-1, {})  # info["params"] of the table's version
         self.params: PMAParams | None = None  # the parameters acting now (row 0 of the table)
-        #: row 0's reference on steps [lo, hi): (lo, hi, values); only the current chunk is kept,
-        #: so memory stays bounded however long the episode
-        self._ref_chunk: tuple[int, int, list] = (0, 0, [])
+        #: row 0's reference on steps [lo, hi): (lo, hi, values, the reference and geometry versions
+        #: it is of); only the current chunk is kept, so memory stays bounded however long the episode
+        self._ref_chunk: tuple[int, int, list, tuple] = (0, 0, [], ())
         self.sensors, self.valve_dynamics = self._rig.sensors, self._rig.valve
         self.obs_names = self._rig.obs_names  # without the rates where no sensor measures them
         self.action_space = spaces.Box(-self.u_max, self.u_max, (1,), dtype=np.float32)
@@ -172,13 +172,15 @@ class PMAEnv(gym.Env):
         t, table = k * self.dt, self._par.table
         c_step = table if at_reset else self._par.advance(t)  # new values act from the step's end on
         rows, rig = self._rows, self._rig
-        if self._params_info[0] != self._par.version:  # a reset or a parameter step (maybe the geometry)
+        if self._params_info[0] != self._par.version:  # a reset or a parameter step
             self.params = self._par.params[0]
             self._params_info = (self._par.version, self.params.as_dict())
-            self._ref_chunk = (0, 0, [])
-        lo, hi, chunk = self._ref_chunk
+            if self._ref_chunk[3] != (rows.ref.version, self._par.geometry_version):  # a new reference
+                self._ref_chunk = (0, 0, [], ())
+        lo, hi, chunk, _ = self._ref_chunk
         if not lo <= k < hi:
-            lo, hi, chunk = self._ref_chunk = rows.reference_chunk(k, self.dt)
+            lo, hi, chunk = rows.reference_chunk(k, self.dt)
+            self._ref_chunk = (lo, hi, chunk, (rows.ref.version, self._par.geometry_version))
         ref = chunk[k - lo]
         u_plant = u if rig.ideal_valve or at_reset else float(rig.valve_voltage(np.array([u]))[0])
         out = self._step_fn.single(*self.state, u, u_prev, u_plant, c_step, table, *self._consts[0],
