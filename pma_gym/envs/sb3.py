@@ -14,7 +14,8 @@ own ``RescaleAction`` map (``rescale_action=False`` passes volts through), one a
 ``infos[i]["terminal_observation"]`` and ``"TimeLimit.truncated"`` at episode ends, and
 ``infos[i]["episode"] = {"r", "l", "t"}`` as SB3's ``Monitor`` writes it (so ``ep_rew_mean`` is
 logged). Per-step infos carry only what SB3 reads, plus ``termination_reason`` at an end and the
-keys named in ``info_keys``; the full batched info of the last step is ``venv.last_info``.
+keys named in ``info_keys``; the batched info of the last step is ``venv.last_info`` (without
+``info_keys`` its rows of the episodes that ended hold their last step, not the reset).
 """
 
 from __future__ import annotations
@@ -79,7 +80,13 @@ class PMASB3VecEnv(VecEnv):
         """One agent step of the batch for actions ``a`` (N, 1): the batched env's
         (obs, reward, terminated, truncated, info), ``final_obs`` / ``final_info`` in info at ends."""
         volts = self._to_volts(a) if self._to_volts is not None else a
-        return self.venv.step(volts)
+        # step_wait reads final_obs and the termination reasons alone: the batched env builds no
+        # more at the ends (with info_keys it merges the reset rows' info, as they are read)
+        self.venv.lean_final_info = not self.info_keys
+        try:
+            return self.venv.step(volts)
+        finally:
+            self.venv.lean_final_info = False
 
     def step_wait(self):
         a = np.asarray(self._actions, dtype=np.float32).reshape(self.num_envs, -1)

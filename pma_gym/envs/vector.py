@@ -72,6 +72,10 @@ class PMAVectorEnv(VectorEnv):
             params, error_weight, effort_weight, rate_weight, termination_penalty, integrator).
     """
 
+    #: same-step autoreset builds ``final_info`` with ``termination_reason`` alone and leaves the
+    #: reset rows of ``info`` at their ended step's values (for a wrapper that reads no more)
+    lean_final_info: bool = False
+
     def __init__(
         self,
         num_envs: int = 1,
@@ -243,8 +247,9 @@ class PMAVectorEnv(VectorEnv):
             ref_len[:, dyn] = self.kind.reference_to_length(*ref_out[:, dyn], geom)
         return ref_out, ref_len
 
-    def _observe_reset(self, ix: np.ndarray) -> tuple[np.ndarray, dict]:
-        """Observation and info of the envs ``ix`` just reset: the shared step with ``at_reset``."""
+    def _observe_reset(self, ix: np.ndarray, with_info: bool = True) -> tuple[np.ndarray, dict | None]:
+        """Observation and info (None unless ``with_info``) of the envs ``ix`` just reset: the
+        shared step with ``at_reset``."""
         table = self._table[:, ix]
         ref_out = self._ref(self._k * self.dt, ix)
         ref_len = ref_out if self.kind.output_is_length else \
@@ -258,6 +263,8 @@ class PMAVectorEnv(VectorEnv):
             obs, *readings = self._rig.observe_reset(
                 self.num_envs, ix, self._p[ix], y, ref_out, self._u[ix], [self._rngs[i] for i in ix],
                 self._consts[2], self.u_max)
+        if not with_info:
+            return obs, None
         info = self._build_info(ix, self._k[ix] * self.dt, ref_out.T, ref_len.T, stuck, zddot, y, error, code,
                                 self._u[ix], readings)
         return obs, info
@@ -363,12 +370,15 @@ class PMAVectorEnv(VectorEnv):
             final_obs = np.full(n, None, dtype=object)
             for i in dix:
                 final_obs[i] = obs[i].copy()
-            final_info = scatter_info(take_info(info, dix), dix, n)
+            lean = self.lean_final_info  # the step's termination reasons are final_info's own
+            final_info = {k: info[k] for k in ("termination_reason", "_termination_reason") if k in info} \
+                if lean else scatter_info(take_info(info, dix), dix, n)
             self._reset_rows(dix, None, {})
             self._rig.reset(n, done, self._rngs)
-            robs, rinfo = self._observe_reset(dix)
+            robs, rinfo = self._observe_reset(dix, with_info=not lean)
             obs[dix] = robs
-            info = merge_info(info, rinfo, dix, n)
+            if not lean:
+                info = merge_info(info, rinfo, dix, n)
             info["final_obs"], info["_final_obs"] = final_obs, done
             info["final_info"], info["_final_info"] = final_info, done
         self._autoreset = done
