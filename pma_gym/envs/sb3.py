@@ -103,20 +103,23 @@ class PMASB3VecEnv(VecEnv):
                     infos[i][key] = values[i]
         if dones.any():
             final_obs = info["final_obs"]
-            final_info = info["final_info"]
-            reasons = final_info.get("termination_reason")
+            reasons = info["final_info"].get("termination_reason")
             elapsed = round(time.time() - self._t_start, 6)
-            for i in np.flatnonzero(dones):
+            ix = np.flatnonzero(dones)
+            # Python scalars per ended env, read once (indexing numpy arrays one by one costs more)
+            cut = (truncated[ix] & ~terminated[ix]).tolist()
+            why = [None] * len(ix) if reasons is None else reasons[ix].tolist()
+            for i, c, r, ret, n_steps in zip(ix.tolist(), cut, why, self._ep_return[ix].tolist(),
+                                             self._ep_len[ix].tolist(), strict=True):
                 d = infos[i]
                 d["terminal_observation"] = final_obs[i]
-                d["TimeLimit.truncated"] = bool(truncated[i] and not terminated[i])
-                if reasons is not None and reasons[i] is not None:
-                    d["termination_reason"] = reasons[i]
-                d["episode"] = {"r": round(float(self._ep_return[i]), 6), "l": int(self._ep_len[i]),
-                                "t": elapsed}
+                d["TimeLimit.truncated"] = c
+                if r is not None:
+                    d["termination_reason"] = r
+                d["episode"] = {"r": round(ret, 6), "l": n_steps, "t": elapsed}
                 self.reset_infos[i] = {}
-            self._ep_return[dones] = 0.0
-            self._ep_len[dones] = 0
+            self._ep_return[ix] = 0.0
+            self._ep_len[ix] = 0
         return obs, reward.astype(np.float32), dones, infos
 
     def close(self) -> None:

@@ -67,8 +67,10 @@ class BatchedReference:
         self.other: set[int] = set()
         self.version = 0  # bumped whenever a reference changes
         self._built = -1
-        self._batched: list[tuple[np.ndarray, Reference, int]] = []
+        self._batched: list[tuple[type, np.ndarray, Reference, int]] = []
         self.dynamic = np.zeros(0, dtype=np.int64)
+        #: kind -> whether each env has a term of it that is not exactly zero
+        self._has = {k: np.zeros(n, dtype=bool) for k in _KINDS}
 
     def _room(self, kind: type, m: int) -> np.ndarray:
         """The parameters of ``kind``, (fields, N, terms) with room for ``m`` terms per env (more
@@ -99,6 +101,7 @@ class BatchedReference:
             arr[:, i, :] = np.asarray(neutral)[:, None]
             for j, term in enumerate(mine):
                 arr[:, i, j] = [float(getattr(term, f)) for f in fields]
+            self._has[kind][i] = np.any(arr[:, i, :] != np.asarray(neutral)[:, None])
         level = 0.0
         for term in terms:
             if type(term) is Constant:
@@ -109,33 +112,42 @@ class BatchedReference:
         """Make envs ``ix`` follow the rows of a batch of ``random_smooth`` references (arrays; the
         terms in the order of ``flatten`` of ``terms.reference(k)``, so both evaluate alike)."""
         self.version += 1
-        for i in ix:
-            self.refs[i] = None
-            self.other.discard(int(i))
-        zero_sine = np.zeros((len(ix), 0, 4))
-        sine = terms.sine[:, None, :] if terms.sine[:, 1].any() else zero_sine
-        for kind, rows in ((Constant, terms.level[:, None, None]), (SmoothStep, terms.steps),
-                           (Sinusoid, sine)):
-            arr = self._room(kind, rows.shape[1])
-            arr[:, ix, :] = np.asarray(_KINDS[kind][1])[:, None, None]
-            arr[:, ix, :rows.shape[1]] = np.moveaxis(rows, 2, 0)
+        refs = self.refs
+        for i in ix.tolist():
+            refs[i] = None
+        if self.other:
+            self.other.difference_update(ix.tolist())
+        sine = terms.sine[:, None, :] if terms.sine[:, 1].any() else None
+        for kind, rows in ((SmoothStep, terms.steps), (Sinusoid, sine)):
+            width = 0 if rows is None else rows.shape[1]
+            arr = self._room(kind, width)
+            if width < arr.shape[2]:
+                arr[:, ix, width:] = np.asarray(_KINDS[kind][1])[:, None, None]
+            if width:
+                arr[:, ix, :width] = rows.transpose(2, 0, 1)
+                self._has[kind][ix] = np.any(rows != np.asarray(_KINDS[kind][1]), axis=(1, 2))
+            else:
+                self._has[kind][ix] = False
+        const = self._room(Constant, 1)  # the set point is the lone constant term
+        const[:, ix, 1:] = 0.0
+        const[0, ix, 0] = terms.level
         self.const[:, ix] = 0.0
         self.const[0, ix] = terms.level
 
     def _build(self) -> None:
         self._batched = []
         dyn = np.zeros(self.n, dtype=bool)
-        for kind, (fields, neutral) in _KINDS.items():
+        for kind, (fields, _) in _KINDS.items():
             arr = self.params[kind]
             if kind is Constant or arr.shape[2] == 0:
                 continue
-            has = np.any(arr != np.asarray(neutral)[:, None, None], axis=(0, 2))
+            has = self._has[kind]
             rows = np.flatnonzero(has)
             if rows.size:
-                sub = arr[:, rows, :]
+                sub = arr if rows.size == self.n else arr[:, rows, :]
                 batched = _unchecked(kind, dict(zip(fields, sub, strict=True)))
-                self._batched.append((rows, batched, sub.shape[2]))
-                dyn[rows] = True
+                self._batched.append((kind, rows, batched, sub.shape[2]))
+                dyn |= has
         dyn[list(self.other)] = True
         self.dynamic = np.flatnonzero(dyn)
         self._built = self.version
@@ -145,31 +157,27 @@ class BatchedReference:
         only those envs' (4, len(rows)), each value as the full call gives it."""
         if self._built != self.version:
             self._build()
-        if rows is None:
-            out, where = self.const.copy(), None
-        else:
-            out, where = self.const[:, rows].copy(), np.full(self.n, -1)
-            where[rows] = np.arange(len(rows))
-        for env_rows, batched, m in self._batched:
+        out = self.const.copy() if rows is None else self.const[:, rows]
+        for kind, env_rows, batched, m in self._batched:
             col = env_rows
-            if where is not None:  # the terms of the asked rows alone
-                col = where[env_rows]
-                keep = col >= 0
-                if not keep.any():
+            if rows is not None:  # the asked rows' terms (exactly zero where a row has none)
+                if not self._has[kind][rows].any():
                     continue
-                env_rows, col = env_rows[keep], col[keep]
-                fields = _KINDS[type(batched)][0]
-                batched = _unchecked(type(batched), {f: getattr(batched, f)[keep] for f in fields})
-            vals = batched(t[env_rows, None])
-            for d in range(4):
-                v = vals[d] if np.shape(vals[d]) == (env_rows.size, m) else \
-                    np.broadcast_to(vals[d], (env_rows.size, m))
-                acc = out[d, col]
-                for j in range(m):
-                    acc = acc + v[:, j]
-                out[d, col] = acc
-        for i in self.other:
-            k = i if where is None else where[i]
-            if k >= 0:
-                out[:, k] = [float(v) for v in self.refs[i](float(t[i]))]
+                env_rows, col, fields = rows, slice(None), _KINDS[kind][0]
+                batched = _unchecked(kind, dict(zip(fields, self.params[kind][:, rows], strict=True)))
+            # the four derivatives as one (4, rows, m) array, summed term by term left to right
+            vals = np.stack(np.broadcast_arrays(*batched(t[env_rows, None])))
+            acc = out[:, col]
+            for j in range(m):
+                acc = acc + vals[:, :, j]
+            out[:, col] = acc
+        if self.other:
+            where = None
+            if rows is not None:
+                where = np.full(self.n, -1)
+                where[rows] = np.arange(len(rows))
+            for i in self.other:
+                k = i if where is None else where[i]
+                if k >= 0:
+                    out[:, k] = [float(v) for v in self.refs[i](float(t[i]))]
         return out
