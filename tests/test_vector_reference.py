@@ -101,3 +101,21 @@ def test_some_rows_alone_are_those_rows_of_the_full_call_exactly():
     full = batched(t)
     for rows in (np.array([0, 5, 13, 16]), np.array([len(refs) - 1]), np.arange(len(refs))[::-2]):
         assert np.array_equal(batched(t, rows), full[:, rows])
+
+
+def test_steps_before_their_start_or_without_change_are_their_start_exactly():
+    """A smooth step is flat before t0 (septic smoothstep: 0 with all derivatives at 0) and when
+    end = start; the batched sum skips evaluating it there, and must give the same bits."""
+    refs = [Sum((Constant(0.06), SmoothStep(0.0, 0.004, t0=1.0, duration=0.5),
+                 SmoothStep(0.0, -0.002, 3.0, 1.0))),
+            Sum((Constant(1.0), SmoothStep(0.01, 0.01, t0=0.0, duration=0.5))),
+            Sum((Constant(0.9), SmoothStep(0.0, 0.2, t0=0.2, duration=1.0)))]  # ramping at t = 0.7
+    batched = BatchedReference(len(refs))
+    for i, ref in enumerate(refs):
+        batched.set(i, ref)
+    t = np.array([0.5, 0.7, 0.7])
+    got, want = batched(t), one_by_one(refs, t)
+    assert np.array_equal(got[:, :2], want[:, :2])  # flat: bit for bit
+    assert got[1:, :2].tolist() == [[0.0, 0.0]] * 3
+    np.testing.assert_allclose(got[:, 2], want[:, 2], rtol=1e-12, atol=1e-12)  # the ramp, evaluated
+    assert np.array_equal(batched(t, np.array([1, 2])), got[:, 1:])

@@ -67,7 +67,7 @@ class BatchedReference:
         self.other: set[int] = set()
         self.version = 0  # bumped whenever a reference changes
         self._built = -1
-        self._batched: list[tuple[type, np.ndarray, Reference, int]] = []
+        self._batched: list[tuple[type, np.ndarray, np.ndarray]] = []  # kind, env rows, their terms
         self.dynamic = np.zeros(0, dtype=np.int64)
         #: kind -> whether each env has a term of it that is not exactly zero
         self._has = {k: np.zeros(n, dtype=bool) for k in _KINDS}
@@ -137,16 +137,13 @@ class BatchedReference:
     def _build(self) -> None:
         self._batched = []
         dyn = np.zeros(self.n, dtype=bool)
-        for kind, (fields, _) in _KINDS.items():
-            arr = self.params[kind]
+        for kind, arr in self.params.items():
             if kind is Constant or arr.shape[2] == 0:
                 continue
             has = self._has[kind]
             rows = np.flatnonzero(has)
             if rows.size:
-                sub = arr if rows.size == self.n else arr[:, rows, :]
-                batched = _unchecked(kind, dict(zip(fields, sub, strict=True)))
-                self._batched.append((kind, rows, batched, sub.shape[2]))
+                self._batched.append((kind, rows, arr if rows.size == self.n else arr[:, rows, :]))
                 dyn |= has
         dyn[list(self.other)] = True
         self.dynamic = np.flatnonzero(dyn)
@@ -158,19 +155,13 @@ class BatchedReference:
         if self._built != self.version:
             self._build()
         out = self.const.copy() if rows is None else self.const[:, rows]
-        for kind, env_rows, batched, m in self._batched:
+        for kind, env_rows, terms in self._batched:
             col = env_rows
             if rows is not None:  # the asked rows' terms (exactly zero where a row has none)
                 if not self._has[kind][rows].any():
                     continue
-                env_rows, col, fields = rows, slice(None), _KINDS[kind][0]
-                batched = _unchecked(kind, dict(zip(fields, self.params[kind][:, rows], strict=True)))
-            # the four derivatives as one (4, rows, m) array, summed term by term left to right
-            vals = np.stack(np.broadcast_arrays(*batched(t[env_rows, None])))
-            acc = out[:, col]
-            for j in range(m):
-                acc = acc + vals[:, :, j]
-            out[:, col] = acc
+                env_rows, col, terms = rows, np.arange(len(rows)), self.params[kind][:, rows]
+            _add_terms(out, col, kind, terms, t[env_rows, None])
         if self.other:
             where = None
             if rows is not None:
@@ -181,3 +172,27 @@ class BatchedReference:
                 if k >= 0:
                     out[:, k] = [float(v) for v in self.refs[i](float(t[i]))]
         return out
+
+
+def _add_terms(out: np.ndarray, col: np.ndarray, kind: type, terms: np.ndarray, t: np.ndarray) -> None:
+    """Add to the columns ``col`` of ``out`` (4, ...) the terms of ``kind`` with parameters
+    ``terms`` (fields, rows, m) at the rows' times ``t`` (rows, 1), term by term left to right."""
+    if kind is SmoothStep:  # before its start (or with end = start) a step is flat: exactly
+        going = np.any((t > terms[2]) & (terms[1] != terms[0]), axis=1)  # start, derivatives zero
+        if not going.all():
+            idle = col[~going]
+            level = out[0, idle]
+            for start in terms[0, ~going].T:
+                level = level + start
+            out[0, idle] = level
+            col, terms, t = col[going], terms[:, going], t[going]
+            if not col.size:
+                return
+    vals = _unchecked(kind, dict(zip(_KINDS[kind][0], terms, strict=True)))(t)
+    shape = terms.shape[1:]
+    vals = np.stack(vals if all(np.shape(v) == shape for v in vals) else np.broadcast_arrays(*vals))
+    acc = out[:, col]
+    for j in range(shape[1]):
+        acc = acc + vals[:, :, j]
+    out[:, col] = acc
+
