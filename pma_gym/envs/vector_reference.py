@@ -117,17 +117,17 @@ class BatchedReference:
             refs[i] = None
         if self.other:
             self.other.difference_update(ix.tolist())
-        sine = terms.sine[:, None, :] if terms.sine[:, 1].any() else None
-        for kind, rows in ((SmoothStep, terms.steps), (Sinusoid, sine)):
+        has_sine = terms.sine[:, 1] != 0  # the unused steps and sinusoids are exactly zero terms
+        sine = terms.sine[:, None, :] if has_sine.any() else None
+        steps_has = terms.active.any(axis=1)
+        for kind, rows, has in ((SmoothStep, terms.steps, steps_has), (Sinusoid, sine, has_sine)):
             width = 0 if rows is None else rows.shape[1]
             arr = self._room(kind, width)
             if width < arr.shape[2]:
                 arr[:, ix, width:] = np.asarray(_KINDS[kind][1])[:, None, None]
             if width:
                 arr[:, ix, :width] = rows.transpose(2, 0, 1)
-                self._has[kind][ix] = np.any(rows != np.asarray(_KINDS[kind][1]), axis=(1, 2))
-            else:
-                self._has[kind][ix] = False
+            self._has[kind][ix] = has
         const = self._room(Constant, 1)  # the set point is the lone constant term
         const[:, ix, 1:] = 0.0
         const[0, ix, 0] = terms.level

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
+from functools import cached_property
 from typing import Any
 
 import numpy as np
@@ -110,29 +111,38 @@ class RandomScenario(ScenarioSampler):
         (uniform) at sorted times uniform in [0.5, duration], each of ``ms``, ``ps`` or ``T``
         (one third each) to a value uniform in that parameter's range."""
         n_ref, n_steps = smooth_draws(), self.max_steps
-        u = np.stack([rng.random(n_ref + 4 + 3 * n_steps) for rng in rngs])
+        u = np.empty((len(rngs), n_ref + 4 + 3 * n_steps))
+        for row, rng in zip(u, rngs, strict=True):
+            rng.random(out=row)
         lo, hi = self.reference_range or REFERENCE_RANGE[self.plant]
         ref = random_smooth_terms(u[:, :n_ref], lo, hi, self.duration, None, self.sine_amplitude,
                                   self.sine_frequency)
         u = u[:, n_ref:]
-        ranges = {"ms": self.mass_range, "ps": self.ps, "T": self.T}
-        log_thr = np.log(self.zdot_thr)
+        names, low, span = self._step_ranges
         params = {
             "ms": _uniform(self.mass_range, u[:, 0]),
-            "zdot_thr": np.exp(_uniform(log_thr, u[:, 1])),
+            "zdot_thr": np.exp(_uniform(self._log_zdot_thr, u[:, 1])),
             "F_thr": _uniform(self.F_thr, u[:, 2]),
         }
         count = np.floor((n_steps + 1) * u[:, 3])
         t = _uniform((0.5, self.duration), u[:, 4:4 + n_steps])
         t = np.sort(np.where(np.arange(n_steps) < count[:, None], t, np.inf), axis=1)
-        which = np.floor(len(ranges) * u[:, 4 + n_steps:4 + 2 * n_steps]).astype(np.int64)
-        low = np.array([r[0] for r in ranges.values()])[which]
-        high = np.array([r[1] for r in ranges.values()])[which]
-        value = low + (high - low) * u[:, 4 + 2 * n_steps:]
-        y0 = ref.start()
-        z0 = plant_kind(self.plant).to_length(y0, _TABLE)
-        return EpisodeDraws(self.name, self.plant, float(self.duration), params, ref, z0, t,
-                            tuple(ranges), which, value)
+        which = np.floor(len(names) * u[:, 4 + n_steps:4 + 2 * n_steps]).astype(np.int64)
+        value = low[which] + span[which] * u[:, 4 + 2 * n_steps:]
+        z0 = plant_kind(self.plant).to_length(ref.start(), _TABLE)
+        return EpisodeDraws(self.name, self.plant, float(self.duration), params, ref, z0, t, names, which,
+                            value)
+
+    @cached_property
+    def _step_ranges(self) -> tuple[tuple[str, ...], np.ndarray, np.ndarray]:
+        """The parameters a step may change, their lows and the widths of their ranges."""
+        ranges = {"ms": self.mass_range, "ps": self.ps, "T": self.T}
+        low = np.array([r[0] for r in ranges.values()])
+        return tuple(ranges), low, np.array([r[1] for r in ranges.values()]) - low
+
+    @cached_property
+    def _log_zdot_thr(self) -> np.ndarray:
+        return np.log(self.zdot_thr)
 
     def sample(self, rng: np.random.Generator) -> Scenario:
         """One episode as a (validated) ``Scenario``: the first row of ``draw([rng])``."""
