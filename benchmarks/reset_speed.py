@@ -1,6 +1,6 @@
 """Reset speed of the SB3 batched env: how much the episodes' resets cost, measured in one run.
 
-    python benchmarks/reset_speed.py            # env rows and PPO rows, about 1-2 minutes
+    python benchmarks/reset_speed.py            # env rows and PPO rows, about 2-3 minutes
     python benchmarks/reset_speed.py --no-ppo   # env rows only, about 20 s
 
 Rows (``make_sb3_vec_env``, ``--envs`` plants, a ``--control-period`` agent step):
@@ -12,8 +12,9 @@ Rows (``make_sb3_vec_env``, ``--envs`` plants, a ``--control-period`` agent step
 4. the ratio of row 1 to row 2;
 5. (unless ``--no-ppo``) SB3 PPO timesteps/s on ``random`` and on the fixed scenario, and their ratio.
 
-Each env figure is the best of ``--repeats`` timed runs of ``--seconds`` (other processes share
-the CPU; the load average is printed). Rates are wall-clock, single process.
+Each env figure is the best of ``--repeats`` timed runs of ``--seconds``, the rows' runs
+alternated (other processes share the CPU, so a change of load hits every row; the load average
+is printed); the PPO rows likewise, best of ``--ppo-repeats``. Rates are wall-clock, single process.
 """
 
 from __future__ import annotations
@@ -35,20 +36,22 @@ def _progress(msg: str) -> None:
     print(f"... {msg}", file=sys.stderr, flush=True)
 
 
-def env_rate(env_id: str, n: int, scenario: str, period: float, voltage: str, seconds: float,
-             repeats: int) -> tuple[float, float]:
-    """Best agent-steps/s over ``repeats`` runs of ``seconds``, and episodes ended per 1000 agent-steps.
+class EnvRun:
+    """One timed row: the SB3 batched env on ``scenario`` under ``voltage`` (``"random"``: actions
+    uniform in [-1, 1], i.e. +-u_max; ``"zero"``), its best rate kept over the timed runs."""
 
-    ``voltage``: ``"random"`` (actions uniform in [-1, 1], i.e. +-u_max) or ``"zero"``."""
-    venv = make_sb3_vec_env(env_id, n, seed=0, scenario=scenario, control_period=period)
-    rng = np.random.default_rng(0)
-    block = rng.uniform(-1.0, 1.0, (64, n, 1)).astype(np.float32)
-    if voltage == "zero":
-        block[:] = 0.0
-    best, ended = 0.0, 0
-    for _ in range(repeats):
+    def __init__(self, env_id: str, n: int, scenario: str, period: float, voltage: str) -> None:
+        self.venv = make_sb3_vec_env(env_id, n, seed=0, scenario=scenario, control_period=period)
+        self.block = np.random.default_rng(0).uniform(-1.0, 1.0, (64, n, 1)).astype(np.float32)
+        if voltage == "zero":
+            self.block[:] = 0.0
+        self.best, self.ended_per_k = 0.0, 0.0
+
+    def time(self, seconds: float) -> None:
+        """One run of ``seconds`` after a reset and a warm-up (compilation and caches)."""
+        venv, block = self.venv, self.block
         venv.reset()
-        for k in range(8):  # warm-up: compilation and caches
+        for k in range(8):
             venv.step(block[k])
         venv.reset()
         steps, ended, t0 = 0, 0, time.perf_counter()
@@ -60,9 +63,9 @@ def env_rate(env_id: str, n: int, scenario: str, period: float, voltage: str, se
             el = time.perf_counter() - t0
             if el >= seconds:
                 break
-        best = max(best, steps * n / el)
-    venv.close()
-    return best, 1000 * ended / (steps * n)
+        n = venv.num_envs
+        self.best = max(self.best, steps * n / el)
+        self.ended_per_k = 1000 * ended / (steps * n)
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -76,6 +79,8 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--repeats", type=int, default=3, help="timed runs per row, best kept (default 3)")
     ap.add_argument("--ppo-steps", type=int, default=3 * 64 * 256,
                     help="timed PPO timesteps per row (default three rollouts of 256 envs)")
+    ap.add_argument("--ppo-repeats", type=int, default=2,
+                    help="timed PPO runs per row, alternated, best kept (default 2)")
     ap.add_argument("--no-ppo", action="store_true", help="skip the PPO rows")
     args = ap.parse_args(argv)
     n, period = args.envs, args.control_period
@@ -83,32 +88,38 @@ def main(argv: list[str] | None = None) -> None:
     print(f"# python benchmarks/reset_speed.py {given}".rstrip())
     print(f"# {platform.machine()}, {os.cpu_count()} CPUs, load average {os.getloadavg()[0]:.2f}")
     print(f"# {args.env_id}, {n} plants, {period * 1000:g} ms agent step, best of {args.repeats} x "
-          f"{args.seconds:g} s")
+          f"{args.seconds:g} s, the rows alternated")
     print()
     print("| measurement | agent-steps/s | episodes ended per 1000 agent-steps |")
     print("|---|---|---|")
     rows = [("random voltages, scenario 'random'", "random", "random"),
             (f"zero voltage, scenario {args.fixed!r} (full episodes)", args.fixed, "zero"),
             (f"random voltages, scenario {args.thesis!r}", args.thesis, "random")]
-    rates = []
-    for label, scenario, voltage in rows:
-        _progress(label)
-        rate, per_k = env_rate(args.env_id, n, scenario, period, voltage, args.seconds, args.repeats)
-        rates.append(rate)
-        print(f"| {label} | {rate:,.0f} | {per_k:.1f} |", flush=True)
+    runs = [EnvRun(args.env_id, n, scenario, period, voltage) for _, scenario, voltage in rows]
+    for r in range(args.repeats):  # the rows alternate, so a change of the machine's load hits all
+        for (label, _, _), run in zip(rows, runs, strict=True):
+            _progress(f"{label}, run {r + 1} of {args.repeats}")
+            run.time(args.seconds)
+    for (label, _, _), run in zip(rows, runs, strict=True):
+        print(f"| {label} | {run.best:,.0f} | {run.ended_per_k:.1f} |", flush=True)
+        run.venv.close()
+    rates = [run.best for run in runs]
     print(f"| ratio random / full episodes (target >= 25 %) | {rates[0] / rates[1]:.1%} | |")
     if not args.no_ppo:
         print()
-        print("| PPO (n_steps 64, batch 2048, 5 epochs) | timesteps/s |")
+        print(f"| PPO (n_steps 64, batch 2048, 5 epochs), best of {args.ppo_repeats} | timesteps/s |")
         print("|---|---|")
-        ppo = []
-        for scenario in ("random", args.fixed):
-            _progress(f"PPO on {scenario!r}, {args.ppo_steps} timesteps")
-            ppo.append(ppo_rate(lambda s=scenario: make_sb3_vec_env(args.env_id, n, seed=0, scenario=s,
+        ppo = {"random": 0.0, args.fixed: 0.0}
+        for r in range(args.ppo_repeats):  # alternated, as the env rows
+            for scenario in ppo:
+                _progress(f"PPO on {scenario!r}, {args.ppo_steps} timesteps, run {r + 1}")
+                rate = ppo_rate(lambda s=scenario: make_sb3_vec_env(args.env_id, n, seed=0, scenario=s,
                                                                     control_period=period),
-                                args.ppo_steps, 64, batch_size=2048, n_epochs=5))
-            print(f"| scenario {scenario!r} | {ppo[-1]:,.0f} |", flush=True)
-        print(f"| ratio random / fixed (target >= 0.8x) | {ppo[0] / ppo[1]:.2f}x |")
+                                args.ppo_steps, 64, batch_size=2048, n_epochs=5)
+                ppo[scenario] = max(ppo[scenario], rate)
+        for scenario, rate in ppo.items():
+            print(f"| scenario {scenario!r} | {rate:,.0f} |", flush=True)
+        print(f"| ratio random / fixed (target >= 0.8x) | {ppo['random'] / ppo[args.fixed]:.2f}x |")
     print()
     print(f"# load average at the end {os.getloadavg()[0]:.2f}")
 
