@@ -336,6 +336,38 @@ def test_sb3_adapter_matches_dummy_vec_env() -> None:
     assert episodes >= 1
 
 
+def test_sb3_adapter_gives_the_same_episodes_with_and_without_the_reset_rows_info() -> None:
+    """Without ``info_keys`` the batched env builds no final_info beyond the termination reasons
+    and merges no reset info; with them it does (the keys hold the new episode's values). What
+    SB3 reads must not depend on it."""
+    pytest.importorskip("stable_baselines3")
+    from pma_gym.envs.sb3 import make_sb3_vec_env
+
+    n, env_id = 4, "pma_gym/PMAJoint-v0"
+    lean = make_sb3_vec_env(env_id, n_envs=n, seed=2, scenario="random", control_period=0.01)
+    full = make_sb3_vec_env(env_id, n_envs=n, seed=2, scenario="random", control_period=0.01,
+                            info_keys=("t",))
+    assert np.array_equal(lean.reset(), full.reset())
+    rng = np.random.default_rng(1)
+    ended = 0
+    for _ in range(200):
+        a = rng.uniform(-1.0, 1.0, (n, 1)).astype(np.float32)
+        o1, r1, d1, i1 = lean.step(a)
+        o2, r2, d2, i2 = full.step(a)
+        assert np.array_equal(o1, o2) and np.array_equal(r1, r2) and np.array_equal(d1, d2)
+        for i in range(n):
+            assert i2[i].pop("t") == (0.0 if d2[i] else full.last_info["t"][i])  # a reset row: t = 0
+            assert i1[i].keys() == i2[i].keys()
+            if d1[i]:
+                ended += 1
+                assert np.array_equal(i1[i].pop("terminal_observation"), i2[i].pop("terminal_observation"))
+                assert i1[i]["episode"]["l"] == i2[i]["episode"]["l"]
+                assert i1[i].get("termination_reason") == i2[i].get("termination_reason")
+        if d1.any():
+            assert "final_info" in full.last_info and "final_obs" in lean.last_info
+    assert ended >= 10
+
+
 def test_sb3_ppo_and_sac_learn_on_the_batch() -> None:
     pytest.importorskip("stable_baselines3")
     import torch
