@@ -252,8 +252,6 @@ class PMAVectorEnv(VectorEnv):
         shared step with ``at_reset``."""
         table = self._table[:, ix]
         ref_out = self._ref(self._k * self.dt, ix)
-        ref_len = ref_out if self.kind.output_is_length else \
-            np.stack(self.kind.reference_to_length(*ref_out, fast.par_columns(table)))
         sub = (self._p[ix], self._z[ix], self._zdot[ix], self._u[ix], self._u[ix], self._u[ix])
         out = self._step_fn.step(*sub, table, table, self._is_karnopp[ix], np.ones(len(ix), dtype=bool),
                                  self._k[ix], self._n_steps[ix], ref_out, self._consts)
@@ -265,6 +263,8 @@ class PMAVectorEnv(VectorEnv):
                 self._consts[2], self.u_max)
         if not with_info:
             return obs, None
+        ref_len = ref_out if self.kind.output_is_length else \
+            np.stack(self.kind.reference_to_length(*ref_out, fast.par_columns(table)))
         info = self._build_info(ix, self._k[ix] * self.dt, ref_out.T, ref_len.T, stuck, zddot, y, error, code,
                                 self._u[ix], readings)
         return obs, info

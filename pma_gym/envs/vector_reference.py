@@ -8,7 +8,10 @@ copy of the reference formulas. The sum runs kind by kind in the order Constant,
 Sinusoid, which is the order of ``random_smooth`` and the thesis references; other orders agree
 to rounding. References of any other class are evaluated one by one.
 
-The terms of a kind are summed left to right after the constants, as ``Sum`` does.
+The terms of a kind are summed left to right after the constants, as ``Sum`` does. A smooth
+step before its start (or one whose end is its start) is flat, exactly its start with zero
+derivatives, so rows whose steps are all flat add their starts without evaluating them: short
+training episodes end before their first step begins.
 """
 
 from __future__ import annotations
@@ -180,11 +183,13 @@ def _add_terms(out: np.ndarray, col: np.ndarray, kind: type, terms: np.ndarray, 
     if kind is SmoothStep:  # before its start (or with end = start) a step is flat: exactly
         going = np.any((t > terms[2]) & (terms[1] != terms[0]), axis=1)  # start, derivatives zero
         if not going.all():
-            idle = col[~going]
-            level = out[0, idle]
-            for start in terms[0, ~going].T:
-                level = level + start
-            out[0, idle] = level
+            starts = terms[0, ~going]
+            if starts.any():  # (adding 0.0 to the level changes nothing: the drawn steps start at 0)
+                idle = col[~going]
+                level = out[0, idle]
+                for start in starts.T:
+                    level = level + start
+                out[0, idle] = level
             col, terms, t = col[going], terms[:, going], t[going]
             if not col.size:
                 return
