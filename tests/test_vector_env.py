@@ -306,6 +306,14 @@ def test_bad_actions_and_order() -> None:
 
 
 # ---------------------------------------------------------------- SB3 adapter
+def _side_by_side(first, second, steps: int, bound: float, seed: int):
+    """Step two SB3 vec envs with the same actions, uniform in +-``bound``; yields both results."""
+    rng = np.random.default_rng(seed)
+    for _ in range(steps):
+        a = rng.uniform(-bound, bound, (first.num_envs, 1)).astype(np.float32)
+        yield first.step(a), second.step(a)
+
+
 def test_sb3_adapter_matches_dummy_vec_env() -> None:
     pytest.importorskip("stable_baselines3")
     from stable_baselines3.common.env_util import make_vec_env
@@ -318,12 +326,8 @@ def test_sb3_adapter_matches_dummy_vec_env() -> None:
     ref = make_vec_env(lambda: make_env(env_id, "random", 0.01), n_envs=n, seed=4)
     assert ours.observation_space == ref.observation_space and ours.action_space == ref.action_space
     assert np.allclose(ours.reset(), ref.reset(), rtol=1e-6, atol=1e-6)
-    rng = np.random.default_rng(0)
     episodes = 0
-    for _ in range(400):
-        a = rng.uniform(-0.4, 0.4, (n, 1)).astype(np.float32)
-        o1, r1, d1, i1 = ours.step(a)
-        o2, r2, d2, i2 = ref.step(a)
+    for (o1, r1, d1, i1), (o2, r2, d2, i2) in _side_by_side(ours, ref, 400, 0.4, seed=0):
         assert np.allclose(o1, o2, rtol=1e-6, atol=1e-6) and np.allclose(r1, r2, rtol=1e-6)
         assert np.array_equal(d1, d2)
         for i in np.flatnonzero(d1):
@@ -348,12 +352,8 @@ def test_sb3_adapter_gives_the_same_episodes_with_and_without_the_reset_rows_inf
     full = make_sb3_vec_env(env_id, n_envs=n, seed=2, scenario="random", control_period=0.01,
                             info_keys=("t",))
     assert np.array_equal(lean.reset(), full.reset())
-    rng = np.random.default_rng(1)
     ended = 0
-    for _ in range(200):
-        a = rng.uniform(-1.0, 1.0, (n, 1)).astype(np.float32)
-        o1, r1, d1, i1 = lean.step(a)
-        o2, r2, d2, i2 = full.step(a)
+    for (o1, r1, d1, i1), (o2, r2, d2, i2) in _side_by_side(lean, full, 200, 1.0, seed=1):
         assert np.array_equal(o1, o2) and np.array_equal(r1, r2) and np.array_equal(d1, d2)
         for i in range(n):
             assert i2[i].pop("t") == (0.0 if d2[i] else full.last_info["t"][i])  # a reset row: t = 0
