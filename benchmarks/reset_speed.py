@@ -14,7 +14,9 @@ Rows (``make_sb3_vec_env``, ``--envs`` plants, a ``--control-period`` agent step
 
 Each env figure is the best of ``--repeats`` timed runs of ``--seconds``, the rows' runs
 alternated (other processes share the CPU, so a change of load hits every row; the load average
-is printed); the PPO rows likewise, best of ``--ppo-repeats``. Rates are wall-clock, single process.
+is printed). The PPO rows run in the order random, fixed, fixed, random (``--ppo-rounds`` times),
+each the mean of its runs, so a steady drift of the load cancels. Rates are wall-clock, single
+process.
 """
 
 from __future__ import annotations
@@ -79,8 +81,8 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--repeats", type=int, default=3, help="timed runs per row, best kept (default 3)")
     ap.add_argument("--ppo-steps", type=int, default=3 * 64 * 256,
                     help="timed PPO timesteps per row (default three rollouts of 256 envs)")
-    ap.add_argument("--ppo-repeats", type=int, default=2,
-                    help="timed PPO runs per row, alternated, best kept (default 2)")
+    ap.add_argument("--ppo-rounds", type=int, default=1,
+                    help="rounds of PPO runs (random, fixed, fixed, random), their means kept (default 1)")
     ap.add_argument("--no-ppo", action="store_true", help="skip the PPO rows")
     args = ap.parse_args(argv)
     n, period = args.envs, args.control_period
@@ -107,19 +109,21 @@ def main(argv: list[str] | None = None) -> None:
     print(f"| ratio random / full episodes (target >= 25 %) | {rates[0] / rates[1]:.1%} | |")
     if not args.no_ppo:
         print()
-        print(f"| PPO (n_steps 64, batch 2048, 5 epochs), best of {args.ppo_repeats} | timesteps/s |")
+        print(f"| PPO (n_steps 64, batch 2048, 5 epochs), mean of {2 * args.ppo_rounds} | timesteps/s |")
         print("|---|---|")
-        ppo = {"random": 0.0, args.fixed: 0.0}
-        for r in range(args.ppo_repeats):  # alternated, as the env rows
-            for scenario in ppo:
-                _progress(f"PPO on {scenario!r}, {args.ppo_steps} timesteps, run {r + 1}")
-                rate = ppo_rate(lambda s=scenario: make_sb3_vec_env(args.env_id, n, seed=0, scenario=s,
-                                                                    control_period=period),
-                                args.ppo_steps, 64, batch_size=2048, n_epochs=5)
-                ppo[scenario] = max(ppo[scenario], rate)
-        for scenario, rate in ppo.items():
-            print(f"| scenario {scenario!r} | {rate:,.0f} |", flush=True)
-        print(f"| ratio random / fixed (target >= 0.8x) | {ppo['random'] / ppo[args.fixed]:.2f}x |")
+        ppo: dict[str, list[float]] = {"random": [], args.fixed: []}
+        # order random, fixed, fixed, random per round: a steady drift of the load cancels in the means
+        for r in range(args.ppo_rounds):
+            for scenario in ("random", args.fixed, args.fixed, "random"):
+                _progress(f"PPO on {scenario!r}, {args.ppo_steps} timesteps, round {r + 1}")
+                def make(s: str = scenario) -> object:
+                    return make_sb3_vec_env(args.env_id, n, seed=0, scenario=s, control_period=period)
+                ppo[scenario].append(ppo_rate(make, args.ppo_steps, 64, batch_size=2048, n_epochs=5))
+        means = {scenario: float(np.mean(rates)) for scenario, rates in ppo.items()}
+        for scenario, rates in ppo.items():
+            runs = ", ".join(f"{x:,.0f}" for x in rates)
+            print(f"| scenario {scenario!r} | {means[scenario]:,.0f} ({runs}) |", flush=True)
+        print(f"| ratio random / fixed (target >= 0.8x) | {means['random'] / means[args.fixed]:.2f}x |")
     print()
     print(f"# load average at the end {os.getloadavg()[0]:.2f}")
 
