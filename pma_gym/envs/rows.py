@@ -122,9 +122,13 @@ class Rows:
     def references_of(self, ix: np.ndarray, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """As ``references`` for the rows ``ix`` alone, at their times ``t`` (N,)."""
         ref_out = self.ref(t, ix)
+        return ref_out, self.lengths_of(ix, ref_out)
+
+    def lengths_of(self, ix: np.ndarray, ref_out: np.ndarray) -> np.ndarray:
+        """The rows ``ix``'s reference ``ref_out`` (4, len(ix)) in length units."""
         if self.kind.output_is_length:
-            return ref_out, ref_out
-        return ref_out, np.stack(self.kind.reference_to_length(*ref_out, fast.par_columns(self.table[:, ix])))
+            return ref_out
+        return np.stack(self.kind.reference_to_length(*ref_out, fast.par_columns(self.table[:, ix])))
 
     CHUNK = 256  # control steps of row 0's reference evaluated at once (one array call)
 

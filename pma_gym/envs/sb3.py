@@ -14,7 +14,8 @@ own ``RescaleAction`` map (``rescale_action=False`` passes volts through), one a
 ``infos[i]["terminal_observation"]`` and ``"TimeLimit.truncated"`` at episode ends, and
 ``infos[i]["episode"] = {"r", "l", "t"}`` as SB3's ``Monitor`` writes it (so ``ep_rew_mean`` is
 logged). Per-step infos carry only what SB3 reads, plus ``termination_reason`` at an end and the
-keys named in ``info_keys``; the full batched info of the last step is ``venv.last_info``.
+keys named in ``info_keys``; the batched info of the last step is ``venv.last_info`` (without
+``info_keys`` its rows of the episodes that ended hold their last step, not the reset).
 """
 
 from __future__ import annotations
@@ -79,7 +80,13 @@ class PMASB3VecEnv(VecEnv):
         """One agent step of the batch for actions ``a`` (N, 1): the batched env's
         (obs, reward, terminated, truncated, info), ``final_obs`` / ``final_info`` in info at ends."""
         volts = self._to_volts(a) if self._to_volts is not None else a
-        return self.venv.step(volts)
+        # step_wait reads final_obs and the termination reasons alone: the batched env builds no
+        # more at the ends (with info_keys it merges the reset rows' info, as they are read)
+        self.venv.lean_final_info = not self.info_keys
+        try:
+            return self.venv.step(volts)
+        finally:
+            self.venv.lean_final_info = False
 
     def step_wait(self):
         a = np.asarray(self._actions, dtype=np.float32).reshape(self.num_envs, -1)
@@ -96,20 +103,23 @@ class PMASB3VecEnv(VecEnv):
                     infos[i][key] = values[i]
         if dones.any():
             final_obs = info["final_obs"]
-            final_info = info["final_info"]
-            reasons = final_info.get("termination_reason")
+            reasons = info["final_info"].get("termination_reason")
             elapsed = round(time.time() - self._t_start, 6)
-            for i in np.flatnonzero(dones):
+            ix = np.flatnonzero(dones)
+            # Python scalars per ended env, read once (indexing numpy arrays one by one costs more)
+            cut = (truncated[ix] & ~terminated[ix]).tolist()
+            why = [None] * len(ix) if reasons is None else reasons[ix].tolist()
+            for i, c, r, ret, n_steps in zip(ix.tolist(), cut, why, self._ep_return[ix].tolist(),
+                                             self._ep_len[ix].tolist(), strict=True):
                 d = infos[i]
                 d["terminal_observation"] = final_obs[i]
-                d["TimeLimit.truncated"] = bool(truncated[i] and not terminated[i])
-                if reasons is not None and reasons[i] is not None:
-                    d["termination_reason"] = reasons[i]
-                d["episode"] = {"r": round(float(self._ep_return[i]), 6), "l": int(self._ep_len[i]),
-                                "t": elapsed}
+                d["TimeLimit.truncated"] = c
+                if r is not None:
+                    d["termination_reason"] = r
+                d["episode"] = {"r": round(ret, 6), "l": n_steps, "t": elapsed}
                 self.reset_infos[i] = {}
-            self._ep_return[dones] = 0.0
-            self._ep_len[dones] = 0
+            self._ep_return[ix] = 0.0
+            self._ep_len[ix] = 0
         return obs, reward.astype(np.float32), dones, infos
 
     def close(self) -> None:

@@ -69,6 +69,10 @@ class PMAVectorEnv(VectorEnv):
             params, error_weight, effort_weight, rate_weight, termination_penalty, integrator).
     """
 
+    #: same-step autoreset builds ``final_info`` with ``termination_reason`` alone and leaves the
+    #: reset rows of ``info`` at their ended step's values (for a wrapper that reads no more)
+    lean_final_info: bool = False
+
     def __init__(
         self,
         num_envs: int = 1,
@@ -180,11 +184,12 @@ class PMAVectorEnv(VectorEnv):
                 self._starts[id(scenario)] = ep
         self._rows.start(i, ep)
 
-    def _observe_reset(self, ix: np.ndarray) -> tuple[np.ndarray, dict]:
-        """Observation and info of the envs ``ix`` just reset: the shared step with ``at_reset``."""
+    def _observe_reset(self, ix: np.ndarray, with_info: bool = True) -> tuple[np.ndarray, dict | None]:
+        """Observation and info (None unless ``with_info``) of the envs ``ix`` just reset: the
+        shared step with ``at_reset``."""
         rows = self._rows
         table = self._table[:, ix]
-        ref_out, ref_len = rows.references_of(ix, rows.k * self.dt)
+        ref_out = rows.ref(rows.k * self.dt, ix)
         sub = (rows.p[ix], rows.z[ix], rows.zdot[ix], rows.u[ix], rows.u[ix], rows.u[ix])
         out = self._step_fn.step(*sub, table, table, rows.is_karnopp[ix], np.ones(len(ix), dtype=bool),
                                  rows.k[ix], rows.n_steps[ix], ref_out, self._consts)
@@ -192,8 +197,10 @@ class PMAVectorEnv(VectorEnv):
         obs, readings = out[-1], None
         if self._rig.measured:
             obs, *readings = rows.observe_reset(ix, rows.p[ix], y, ref_out, rows.u[ix])
-        info = self._build_info(ix, rows.k[ix] * self.dt, ref_out.T, ref_len.T, stuck, zddot, y, error, code,
-                                rows.u[ix], readings)
+        if not with_info:
+            return obs, None
+        info = self._build_info(ix, rows.k[ix] * self.dt, ref_out.T, rows.lengths_of(ix, ref_out).T, stuck,
+                                zddot, y, error, code, rows.u[ix], readings)
         return obs, info
 
     def _build_info(self, ix, t, ref_out, ref_len, stuck, zddot, y, error, code, u_plant,
@@ -279,12 +286,15 @@ class PMAVectorEnv(VectorEnv):
             final_obs = np.full(n, None, dtype=object)
             for i in dix:
                 final_obs[i] = obs[i].copy()
-            final_info = scatter_info(take_info(info, dix), dix, n)
+            lean = self.lean_final_info  # the step's termination reasons are final_info's own
+            final_info = {k: info[k] for k in ("termination_reason", "_termination_reason") if k in info} \
+                if lean else scatter_info(take_info(info, dix), dix, n)
             self._reset_rows(dix, None, {})
             self._rows.reset_rig(done)
-            robs, rinfo = self._observe_reset(dix)
+            robs, rinfo = self._observe_reset(dix, with_info=not lean)
             obs[dix] = robs
-            info = merge_info(info, rinfo, dix, n)
+            if not lean:
+                info = merge_info(info, rinfo, dix, n)
             info["final_obs"], info["_final_obs"] = final_obs, done
             info["final_info"], info["_final_info"] = final_info, done
         self._autoreset = done

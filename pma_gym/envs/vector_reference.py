@@ -8,12 +8,13 @@ copy of the reference formulas. The sum runs kind by kind in the order Constant,
 Sinusoid, which is the order of ``random_smooth`` and the thesis references; other orders agree
 to rounding. References of any other class are evaluated one by one.
 
-The terms of a kind are summed left to right after the constants, as ``Sum`` does.
+The terms of a kind are summed left to right after the constants, as ``Sum`` does. A smooth
+step before its start (or one whose end is its start) is flat, exactly its start with zero
+derivatives, so rows whose steps are all flat add their starts without evaluating them: short
+training episodes end before their first step begins.
 """
 
 from __future__ import annotations
-
-from typing import Any
 
 import numpy as np
 
@@ -69,8 +70,10 @@ class BatchedReference:
         self.other: set[int] = set()
         self.version = 0  # bumped whenever a reference changes
         self._built = -1
-        self._batched: list[tuple[np.ndarray, Reference, int]] = []
+        self._batched: list[tuple[type, np.ndarray, np.ndarray]] = []  # kind, env rows, their terms
         self.dynamic = np.zeros(0, dtype=np.int64)
+        #: kind -> whether each env has a term of it that is not exactly zero
+        self._has = {k: np.zeros(n, dtype=bool) for k in _KINDS}
 
     def _room(self, kind: type, m: int) -> np.ndarray:
         """The parameters of ``kind``, (fields, N, terms) with room for ``m`` terms per env (more
@@ -101,6 +104,7 @@ class BatchedReference:
             arr[:, i, :] = np.asarray(neutral)[:, None]
             for j, term in enumerate(mine):
                 arr[:, i, j] = [float(getattr(term, f)) for f in fields]
+            self._has[kind][i] = np.any(arr[:, i, :] != np.asarray(neutral)[:, None])
         level = 0.0
         for term in terms:
             if type(term) is Constant:
@@ -111,33 +115,39 @@ class BatchedReference:
         """Make envs ``ix`` follow the rows of a batch of ``random_smooth`` references (arrays; the
         terms in the order of ``flatten`` of ``terms.reference(k)``, so both evaluate alike)."""
         self.version += 1
-        for i in ix:
-            self.refs[i] = None
-            self.other.discard(int(i))
-        zero_sine = np.zeros((len(ix), 0, 4))
-        sine = terms.sine[:, None, :] if terms.sine[:, 1].any() else zero_sine
-        for kind, rows in ((Constant, terms.level[:, None, None]), (SmoothStep, terms.steps),
-                           (Sinusoid, sine)):
-            arr = self._room(kind, rows.shape[1])
-            arr[:, ix, :] = np.asarray(_KINDS[kind][1])[:, None, None]
-            arr[:, ix, :rows.shape[1]] = np.moveaxis(rows, 2, 0)
+        refs = self.refs
+        for i in ix.tolist():
+            refs[i] = None
+        if self.other:
+            self.other.difference_update(ix.tolist())
+        has_sine = terms.sine[:, 1] != 0  # the unused steps and sinusoids are exactly zero terms
+        sine = terms.sine[:, None, :] if has_sine.any() else None
+        steps_has = terms.active.any(axis=1)
+        for kind, rows, has in ((SmoothStep, terms.steps, steps_has), (Sinusoid, sine, has_sine)):
+            width = 0 if rows is None else rows.shape[1]
+            arr = self._room(kind, width)
+            if width < arr.shape[2]:
+                arr[:, ix, width:] = np.asarray(_KINDS[kind][1])[:, None, None]
+            if width:
+                arr[:, ix, :width] = rows.transpose(2, 0, 1)
+            self._has[kind][ix] = has
+        const = self._room(Constant, 1)  # the set point is the lone constant term
+        const[:, ix, 1:] = 0.0
+        const[0, ix, 0] = terms.level
         self.const[:, ix] = 0.0
         self.const[0, ix] = terms.level
 
     def _build(self) -> None:
         self._batched = []
         dyn = np.zeros(self.n, dtype=bool)
-        for kind, (fields, neutral) in _KINDS.items():
-            arr = self.params[kind]
+        for kind, arr in self.params.items():
             if kind is Constant or arr.shape[2] == 0:
                 continue
-            has = np.any(arr != np.asarray(neutral)[:, None, None], axis=(0, 2))
+            has = self._has[kind]
             rows = np.flatnonzero(has)
             if rows.size:
-                sub = arr[:, rows, :]
-                batched = _unchecked(kind, dict(zip(fields, sub, strict=True)))
-                self._batched.append((rows, batched, sub.shape[2]))
-                dyn[rows] = True
+                self._batched.append((kind, rows, arr if rows.size == self.n else arr[:, rows, :]))
+                dyn |= has
         dyn[list(self.other)] = True
         self.dynamic = np.flatnonzero(dyn)
         self._built = self.version
@@ -150,48 +160,58 @@ class BatchedReference:
         if i in self.other:
             return np.stack(np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in self.refs[i](t))))
         out = np.repeat(self.const[:, i:i + 1], t.size, axis=1)
-        for env_rows, batched, m in self._batched:
-            j = np.flatnonzero(env_rows == i)
-            if j.size:
-                fields = _KINDS[type(batched)][0]
-                one = _unchecked(type(batched), {f: getattr(batched, f)[j] for f in fields})
-                self._add(out, slice(None), one(t[:, None]), t.size, m)
+        for kind, _, _ in self._batched:
+            if self._has[kind][i]:  # row i's terms, once per time of the grid
+                terms = np.repeat(self.params[kind][:, i:i + 1], t.size, axis=1)
+                _add_terms(out, np.arange(t.size), kind, terms, t[:, None])
         return out
-
-    @staticmethod
-    def _add(out: np.ndarray, col: Any, vals: tuple, size: int, m: int) -> None:
-        """Add the m terms ``vals`` (each derivative (size, m) or broadcast to it) to ``out[:, col]``,
-        left to right, as ``Sum`` does."""
-        for d in range(4):
-            v = vals[d] if np.shape(vals[d]) == (size, m) else np.broadcast_to(vals[d], (size, m))
-            acc = out[d, col]
-            for j in range(m):
-                acc = acc + v[:, j]
-            out[d, col] = acc
 
     def __call__(self, t: np.ndarray, rows: np.ndarray | None = None) -> np.ndarray:
         """References of all envs at their times ``t`` (shape (N,)): array (4, N); with ``rows``
         only those envs' (4, len(rows)), each value as the full call gives it."""
         if self._built != self.version:
             self._build()
-        if rows is None:
-            out, where = self.const.copy(), None
-        else:
-            out, where = self.const[:, rows].copy(), np.full(self.n, -1)
-            where[rows] = np.arange(len(rows))
-        for env_rows, batched, m in self._batched:
+        out = self.const.copy() if rows is None else self.const[:, rows]
+        for kind, env_rows, terms in self._batched:
             col = env_rows
-            if where is not None:  # the terms of the asked rows alone
-                col = where[env_rows]
-                keep = col >= 0
-                if not keep.any():
+            if rows is not None:  # the asked rows' terms (exactly zero where a row has none)
+                if not self._has[kind][rows].any():
                     continue
-                env_rows, col = env_rows[keep], col[keep]
-                fields = _KINDS[type(batched)][0]
-                batched = _unchecked(type(batched), {f: getattr(batched, f)[keep] for f in fields})
-            self._add(out, col, batched(t[env_rows, None]), env_rows.size, m)
-        for i in self.other:
-            k = i if where is None else where[i]
-            if k >= 0:
-                out[:, k] = [float(v) for v in self.refs[i](float(t[i]))]
+                env_rows, col, terms = rows, np.arange(len(rows)), self.params[kind][:, rows]
+            _add_terms(out, col, kind, terms, t[env_rows, None])
+        if self.other:
+            where = None
+            if rows is not None:
+                where = np.full(self.n, -1)
+                where[rows] = np.arange(len(rows))
+            for i in self.other:
+                k = i if where is None else where[i]
+                if k >= 0:
+                    out[:, k] = [float(v) for v in self.refs[i](float(t[i]))]
         return out
+
+
+def _add_terms(out: np.ndarray, col: np.ndarray, kind: type, terms: np.ndarray, t: np.ndarray) -> None:
+    """Add to the columns ``col`` of ``out`` (4, ...) the terms of ``kind`` with parameters
+    ``terms`` (fields, rows, m) at the rows' times ``t`` (rows, 1), term by term left to right."""
+    if kind is SmoothStep:  # before its start (or with end = start) a step is flat: exactly
+        going = np.any((t > terms[2]) & (terms[1] != terms[0]), axis=1)  # start, derivatives zero
+        if not going.all():
+            starts = terms[0, ~going]
+            if starts.any():  # (adding 0.0 to the level changes nothing: the drawn steps start at 0)
+                idle = col[~going]
+                level = out[0, idle]
+                for start in starts.T:
+                    level = level + start
+                out[0, idle] = level
+            col, terms, t = col[going], terms[:, going], t[going]
+            if not col.size:
+                return
+    vals = _unchecked(kind, dict(zip(_KINDS[kind][0], terms, strict=True)))(t)
+    shape = terms.shape[1:]
+    vals = np.stack(vals if all(np.shape(v) == shape for v in vals) else np.broadcast_arrays(*vals))
+    acc = out[:, col]
+    for j in range(shape[1]):
+        acc = acc + vals[:, :, j]
+    out[:, col] = acc
+
