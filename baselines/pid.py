@@ -122,7 +122,6 @@ class PID(VoltagePolicy):
     def voltages(self, info: dict) -> Any:
         """The clipped voltages of the plants of ``info``, V: (N,) for a batched env's, one value for
         a single env's (``baselines.readings``); steps each plant's integrator."""
-        kp, ki, kd, kpp = self.gains
         zd, zd1 = reference(info)[:2]
         if self._estimator is None:
             p, z, zdot = batch(info, "p"), batch(info, "z"), batch(info, "zdot")
@@ -133,13 +132,8 @@ class PID(VoltagePolicy):
             integral = integral * (batch(info, "t") != 0.0)
         e = z - zd
         edot = zdot - zd1
-        p_ff = 0.0
-        if self.feedforward:
-            par = self.params
-            f_load = PLANTS[self.plant].load_force(zd, par)
-            p_ff = equilibrium_pressure(zd, f_load, par, self.force_law)
-        p_cmd = p_ff + kp * e + ki * integral + kd * edot
-        u_raw = kpp * (p_cmd - p)
+        p_ff = feedforward_pressure(self.plant, zd, self.params, self.force_law) if self.feedforward else 0.0
+        u_raw = cascade_voltage(self.gains, e, edot, integral, p, p_ff)
         if not np.isfinite(u_raw).all():
             i = int(np.argmin(np.isfinite(np.atleast_1d(u_raw))))
             u_i, z_i, zd_i = (float(np.broadcast_to(v, np.shape(u_raw) or (1,))[i]) for v in (u_raw, z, zd))
@@ -148,6 +142,25 @@ class PID(VoltagePolicy):
                 "(geometry, load) do not fit the plant; pass params=... as the plant's (the scenario's)"
             )
         u = np.minimum(np.maximum(u_raw, -self.u_max), self.u_max)
-        grow = (u == u_raw) | ((u_raw > 0) != (e > 0))  # conditional integration (anti-windup)
-        self._integral = integral + e * self.dt * grow  # grow is 0 or 1: adding 0 leaves it exact
+        self._integral = integrate(integral, e, u, u_raw, self.dt)
         return u
+
+
+def feedforward_pressure(plant: str, zd: Any, params: PMAParams, law: Any) -> Any:
+    """The static equilibrium pressure at the desired length zd (thesis 4.48), Pa."""
+    return equilibrium_pressure(zd, PLANTS[plant].load_force(zd, params), params, law)
+
+
+def cascade_voltage(gains: tuple[float, float, float, float], e: Any, edot: Any, integral: Any, p: Any,
+                    p_ff: Any) -> Any:
+    """The cascade's unclipped voltage: Kp_p (p_ff + Kp e + Ki int(e) + Kd e' - p), V."""
+    kp, ki, kd, kpp = gains
+    p_cmd = p_ff + kp * e + ki * integral + kd * edot
+    return kpp * (p_cmd - p)
+
+
+def integrate(integral: Any, e: Any, u: Any, u_raw: Any, dt: float) -> Any:
+    """The integral after one step: conditional integration, frozen while the clipped output u
+    differs from u_raw in the direction the error would grow it (anti-windup)."""
+    grow = (u == u_raw) | ((u_raw > 0) != (e > 0))
+    return integral + e * dt * grow  # grow is 0 or 1: adding 0 leaves it exact

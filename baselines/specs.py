@@ -5,6 +5,8 @@ Names:
 * ``flatness-oracle``, ``flatness-nominal``, ``pid``: the controllers at every env step (1 ms);
 * ``rig-flatness-oracle``, ``rig-flatness-nominal``: the flatness controller made ready for a rig
   (``baselines.rig``: valve lag, dead time and sensing delay compensated, an EKF on the readings);
+* ``rig-pid``: the PID's cascade on that controller's state estimate and valve inversion
+  (``baselines.rig_pid``, the model ``nominal_params(scenario)``);
 * ``NAME@10ms`` (any period that is a whole number of env steps): the same controller asked for a
   voltage every 10 ms and held in between (zero-order hold), as the agents act;
 * a baseline sweep folder (``pma-gym sweep --kind baseline``; its ``best.yml`` names the
@@ -27,7 +29,10 @@ import yaml
 from pma_gym.scenarios import nominal_params
 from pma_gym.validation import hold_count
 
-BASES = ("flatness-oracle", "flatness-nominal", "pid", "rig-flatness-oracle", "rig-flatness-nominal")
+BASES = ("flatness-oracle", "flatness-nominal", "pid", "rig-flatness-oracle", "rig-flatness-nominal",
+         "rig-pid")
+#: the bases whose tuned setting is the PID's four gains (the others: the flatness law's poles)
+PID_BASES = ("pid", "rig-pid")
 SIM_DT = 1e-3
 _PERIOD = re.compile(r"^(?P<base>[a-z-]+)@(?P<ms>\d+(\.\d+)?)ms$")
 
@@ -52,9 +57,9 @@ class BaselineConfig:
                                  f"positive multiple of the {SIM_DT * 1e3:g} ms env step")
         if self.control_period is not None and self.base.startswith("rig-"):
             raise ValueError(f"{self.base!r} acts at every env step (its predictor buffers each command)")
-        if self.poles is not None and self.base == "pid":
+        if self.poles is not None and self.base in PID_BASES:
             raise ValueError("poles are a flatness controller's setting, not the PID's")
-        if self.gains is not None and self.base != "pid":
+        if self.gains is not None and self.base not in PID_BASES:
             raise ValueError(f"gains are the PID's setting, not {self.base!r}'s")
 
 
@@ -125,6 +130,10 @@ def build(config: BaselineConfig | str, scenario: Any, base: Any = None) -> Any:
     if c.base == "pid":  # with a period its integrator steps by the period (PID.reset)
         kw = {"gains": c.gains} if c.gains is not None else {}
         policy = PID(plant=scenario.plant, control_period=c.control_period, **kw)
+    elif c.base == "rig-pid":
+        from baselines.rig_pid import RigPID
+
+        policy = RigPID(plant=scenario.plant, gains=c.gains, params=nominal_params(scenario, base))
     elif c.base.startswith("rig-"):  # baselines.rig: through the rig's delays and valve
         from baselines.rig import RigFlatnessController
 

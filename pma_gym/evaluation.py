@@ -20,11 +20,13 @@ SIM_DT = 1e-3
 RMS_FROM = 0.5
 
 
-def run_one(policy: Any, scenario: Any, seed: int, params: dict | None = None) -> tuple[dict, Any]:
+def run_one(policy: Any, scenario: Any, seed: int, params: dict | None = None,
+            env_kwargs: dict | None = None) -> tuple[dict, Any]:
     """Roll ``policy`` through ``scenario`` on the 1 ms grid; (metrics row, Trajectory).
 
-    ``params``: overrides of Table 4.1 under the scenario's own (the env's ``params``)."""
-    kw = {"params": dict(params)} if params else {}
+    ``params``: overrides of Table 4.1 under the scenario's own (the env's ``params``);
+    ``env_kwargs``: further env settings (e.g. ``sensors``, ``valve_dynamics`` of a rig)."""
+    kw = {**(env_kwargs or {}), **({"params": dict(params)} if params else {})}
     env = gym.make(PLANTS[scenario.plant].env_id, scenario=scenario, dt=SIM_DT, **kw)
     try:
         traj = rollout(env, policy, seed=seed)

@@ -167,16 +167,20 @@ def agent_trial(config: dict, fixed: dict) -> None:
 
 def baseline_settings(base: str, config: dict) -> dict:
     """Sampled values -> the controller's settings (``poles`` or ``gains``)."""
-    if base == "pid":
+    if base in ("pid", "rig-pid"):
         from baselines.pid import DEFAULT_GAINS
+        from baselines.rig_pid import RIG_GAINS
 
         factors = [float(config.get(k, 1.0)) for k in ("kp", "ki", "kd", "kp_p")]
-        return {"gains": [g * f for g, f in zip(DEFAULT_GAINS["joint"], factors, strict=True)]}
+        start = RIG_GAINS if base == "rig-pid" else DEFAULT_GAINS["joint"]
+        return {"gains": [g * f for g, f in zip(start, factors, strict=True)]}
     return {"poles": [float(config.get("pole", -25.0))] * 3}
 
 
-def evaluate_baseline(base: str, settings: dict, control_period: float | None, episodes: list) -> dict:
-    """Mean RMS error (t >= 0.5 s; ``TERMINATED_RMS`` for an early end) over ``episodes``."""
+def evaluate_baseline(base: str, settings: dict, control_period: float | None, episodes: list,
+                      env_kwargs: dict | None = None) -> dict:
+    """Mean RMS error (t >= 0.5 s; ``TERMINATED_RMS`` for an early end) over ``episodes`` (on the
+    env with ``env_kwargs``, e.g. a rig's sensors and valve dynamics)."""
     from baselines.specs import BaselineConfig, build
     from pma_gym.evaluation import run_one
 
@@ -184,7 +188,7 @@ def evaluate_baseline(base: str, settings: dict, control_period: float | None, e
                          tuple(settings["gains"]) if "gains" in settings else None)
     rms, ends = [], 0
     for i, sc in enumerate(episodes):
-        row, _ = run_one(build(cfg, sc), sc, seed=i)
+        row, _ = run_one(build(cfg, sc), sc, seed=i, env_kwargs=env_kwargs)
         ends += int(row["terminated"])
         v = TERMINATED_RMS if row["terminated"] or not math.isfinite(row["rms_error_from_0.5s"]) \
             else row["rms_error_from_0.5s"]
@@ -199,7 +203,7 @@ def baseline_trial(config: dict, fixed: dict) -> None:
 
     episodes = eval_scenarios(make_sampler("joint", fixed["scenario"]), fixed["episodes"], fixed["eval_seed"])
     settings = baseline_settings(fixed["base"], config)
-    res = evaluate_baseline(fixed["base"], settings, fixed["control_period"], episodes)
+    res = evaluate_baseline(fixed["base"], settings, fixed["control_period"], episodes, fixed["env_kwargs"])
     text = yaml.safe_dump(settings, default_flow_style=True).strip()
     tune.report({**res, "timesteps": 1, "settings": text})
 
@@ -240,7 +244,7 @@ def run_sweep(
     base_over = merge(hp_from(hp_from_dir, algo) if hp_from_dir else {}, nest(overrides or {}))
     fixed: dict[str, Any] = {"name": name, "folder": str(folder), "seed": (seeds or [0])[0]}
     if kind == "baseline":
-        plan = baseline_plan(fixed, baseline, control_period, env_id, episodes, space_file)
+        plan = baseline_plan(fixed, baseline, control_period, env_id, episodes, space_file, base_over)
     else:
         plan = agent_plan(fixed, kind, algo, env_id, residual, base_over, timesteps, vec_env, max_minutes,
                           seeds, space_file)
@@ -289,17 +293,24 @@ def sweep_folder(out: str | Path | None, name: str) -> Path:
 
 
 def baseline_plan(fixed: dict[str, Any], baseline: str, control_period: float | None, env_id: str,
-                  episodes: int, space_file: str | None) -> Plan:
-    """A baseline sweep: the controller on the agents' evaluation episodes, minimising the RMS error."""
+                  episodes: int, space_file: str | None, overrides: dict | None = None) -> Plan:
+    """A baseline sweep: the controller on the agents' evaluation episodes, minimising the RMS error;
+    of the overrides (``--hp``) only ``env_kwargs``, the evaluation env's settings (e.g. a rig's)."""
     from baselines.specs import BASES, BaselineConfig
     from train.config import load_hyperparams
 
     if baseline not in BASES:
         raise ValueError(f"baseline = {baseline!r} is not allowed; valid values are {list(BASES)}")
     BaselineConfig(baseline, control_period)  # checks the period
+    other = sorted(set(overrides or {}) - {"env_kwargs"})
+    if other:
+        raise ValueError(f"--hp {other} is not allowed in a baseline sweep; only env_kwargs (the "
+                         "evaluation env's settings, e.g. 'env_kwargs={sensors: realistic}')")
+    env_kwargs = dict((overrides or {}).get("env_kwargs") or {})
     hp = load_hyperparams("ppo", env_id)  # the agents' training ranges -> their evaluation episodes
     fixed = {**fixed, "base": baseline, "control_period": control_period, "episodes": episodes,
-             "scenario": hp.get("scenario"), "eval_seed": int(hp.get("eval_seed", 12345))}
+             "scenario": hp.get("scenario"), "eval_seed": int(hp.get("eval_seed", 12345)),
+             "env_kwargs": env_kwargs}
     return Plan(fixed, "rms", "min", baseline_trial, tune_space(load_space(baseline, space_file)))
 
 
@@ -410,7 +421,8 @@ def write_results(folder: Path, grid: Any, kind: str, metric: str, mode: str, fi
     if kind == "baseline":
         out["baseline"] = {"base": fixed["base"], "control_period": fixed["control_period"],
                            **yaml.safe_load(best["settings"])}
-        out["evaluation"] = {"episodes": fixed["episodes"], "eval_seed": fixed["eval_seed"]}
+        out["evaluation"] = {"episodes": fixed["episodes"], "eval_seed": fixed["eval_seed"],
+                             **({"env_kwargs": fixed["env_kwargs"]} if fixed["env_kwargs"] else {})}
     else:
         seed = config.pop("seed", fixed["seed"])
         out.update(algo=fixed["algo"], env_id=fixed["env_id"], residual=fixed["residual"], seed=int(seed),
