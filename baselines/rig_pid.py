@@ -34,7 +34,10 @@ from baselines.rig import RigFlatnessController
 from pma_gym.params import PMAParams
 
 #: (Kp [Pa/m], Ki [Pa/(m s)], Kd [Pa s/m], Kp_p [V/Pa]) on the realistic rig: the baseline sweep's best
-RIG_GAINS: tuple[float, float, float, float] = (5e7, 2.5e8, 1e6, 1e-4)
+#: (``results/sweeps/rig-pid-1ms-tuned/best.yml``), factors 1.06, 2.69, 1.20, 1.05 on the PID's
+#: ``DEFAULT_GAINS["joint"]``, which the sweep started from
+RIG_GAINS: tuple[float, float, float, float] = (53076803.863598265, 673470754.8213527, 1201945.0985893183,
+                                                0.00010519726230559965)
 
 
 class RigPID(RigFlatnessController):

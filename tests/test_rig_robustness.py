@@ -139,12 +139,12 @@ def test_rig_pid_refuses_bad_gains() -> None:
         RigPID(gains=(1.0, 2.0, float("nan"), 3.0))
 
 
-def test_rig_pid_sweep_settings_scale_the_rig_gains() -> None:
-    from baselines.rig_pid import RIG_GAINS
+def test_rig_pid_sweep_settings_scale_the_pid_gains() -> None:
+    """Factors on the PID's joint gains (5e7, 2.5e8, 1e6, 1e-4), as the PID's own sweep."""
     from train import sweep
 
     got = sweep.baseline_settings("rig-pid", {"kp": 2.0, "ki": 0.5, "kd": 1.0, "kp_p": 3.0})["gains"]
-    assert got == pytest.approx([2.0 * RIG_GAINS[0], 0.5 * RIG_GAINS[1], RIG_GAINS[2], 3.0 * RIG_GAINS[3]])
+    assert got == pytest.approx([1e8, 1.25e8, 1e6, 3e-4])
 
 
 def test_baseline_sweep_takes_only_env_kwargs_from_overrides() -> None:

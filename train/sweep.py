@@ -169,11 +169,10 @@ def baseline_settings(base: str, config: dict) -> dict:
     """Sampled values -> the controller's settings (``poles`` or ``gains``)."""
     if base in ("pid", "rig-pid"):
         from baselines.pid import DEFAULT_GAINS
-        from baselines.rig_pid import RIG_GAINS
 
+        # factors on the PID's gains for the rig PID too: its search starts where the PID's is
         factors = [float(config.get(k, 1.0)) for k in ("kp", "ki", "kd", "kp_p")]
-        start = RIG_GAINS if base == "rig-pid" else DEFAULT_GAINS["joint"]
-        return {"gains": [g * f for g, f in zip(start, factors, strict=True)]}
+        return {"gains": [g * f for g, f in zip(DEFAULT_GAINS["joint"], factors, strict=True)]}
     return {"poles": [float(config.get("pole", -25.0))] * 3}
 
 

@@ -30,7 +30,7 @@ pid:
   ki: {loguniform: [0.1, 10.0]}
   kd: {loguniform: [0.1, 10.0]}
   kp_p: {loguniform: [0.1, 10.0]}
-# the rig PID's gains as factors on baselines.rig_pid.RIG_GAINS (tune it on the rig:
+# the rig PID's gains as factors on baselines.pid.DEFAULT_GAINS too (tune it on the rig:
 # --hp 'env_kwargs={sensors: realistic, valve_dynamics: realistic}')
 rig-pid:
   kp: {loguniform: [0.3, 3.0]}
