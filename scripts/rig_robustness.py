@@ -11,10 +11,11 @@ Rigs (``RIGS``; each from ``Sensors.realistic`` and ``Actuator.realistic`` with 
   has no noise beyond its ADC step, so twice it is still none);
 * ``offset+30kPa``: the pressure reading's offset 30 kPa above the nominal (45 kPa).
 
-Controllers (``CONTROLLERS``): the rig-ready flatness controller with nominal knowledge
+Controllers: the rig-ready flatness controller with nominal knowledge
 (``baselines.rig``), the rig PID (``baselines.rig_pid``, the gains of ``--pid``), today's
 nominal flatness controller fed by the extended-state observer, and the agent trained on the
-nominal rig (``--agent``). Each is reset on a twin env with the nominal rig (what it is told of
+nominal rig (``--agent``); on request (``--controllers``) also the rig PID with the PID's own gains,
+the tuning's starting point. Each is reset on a twin env with the nominal rig (what it is told of
 the rig: delays, lag, deadband, noise and offset) and then run on the perturbed one.
 
 Writes ``OUT.csv`` (one row per run; ``--resume`` keeps the rows there and runs the rest) and
@@ -40,6 +41,7 @@ import numpy as np
 from tqdm import tqdm
 
 from baselines import FlatnessController
+from baselines.pid import DEFAULT_GAINS
 from baselines.rig import RigFlatnessController
 from baselines.rig_pid import RigPID
 from pma_gym import metrics
@@ -74,6 +76,7 @@ def rig(name: str, plant: str = "joint", dt: float = DT) -> tuple[Sensors, Actua
 
 
 RIGS = ("nominal", "delay+1", "valve-50Hz", "noise-x2", "offset+30kPa")
+UNTUNED = "rig PID, the PID's gains"
 
 
 class Believing:
@@ -97,6 +100,8 @@ def controllers(pid_gains: Any, agent: str | None) -> dict[str, Callable[[Any], 
         "rig-ready flatness-nominal": lambda sc: RigFlatnessController(
             plant="joint", knowledge="nominal", params=nominal_params(sc)),
         "rig PID": lambda sc: RigPID(plant="joint", gains=pid_gains, params=nominal_params(sc)),
+        # the sweep's starting point, for comparison (not run by default)
+        UNTUNED: lambda sc: RigPID(plant="joint", gains=DEFAULT_GAINS["joint"], params=nominal_params(sc)),
         "flatness-nominal + eso": lambda sc: FlatnessController(
             plant="joint", knowledge="nominal", params=nominal_params(sc), observer="eso"),
     }
@@ -204,7 +209,7 @@ def main(argv: list[str] | None = None) -> int:
 
         gains = parse(args.pid).gains
     ctrls = controllers(gains, args.agent)
-    chosen = args.controllers or list(ctrls)
+    chosen = args.controllers or [c for c in ctrls if c != UNTUNED]
     bad = [c for c in chosen if c not in ctrls]
     if bad:
         ap.error(f"--controllers {bad} are not allowed; valid names are {list(ctrls)}")
