@@ -9,8 +9,9 @@ Kinds:
 * ``seeds``: one configuration, a grid over training seeds, one trial per seed.
 * ``baseline``: Optuna proposes a flatness controller's triple pole or the PID's gain factors,
   each trial runs the controller (optionally held at ``--control-period``) on the agents' evaluation
-  episodes (random episodes, never the benchmark's) and reports the mean RMS error for t >= 0.5 s,
-  with 1 rad for an episode that leaves the working range.
+  episodes (random episodes, never the benchmark's; on the env settings of ``--hp env_kwargs=...``,
+  e.g. a rig's) and reports the mean RMS error for t >= 0.5 s, with 1 rad for an episode that
+  leaves the working range.
 
 Ray starts embedded (``ray.init(num_cpus=...)``) unless ``address`` names a running cluster.
 
@@ -473,7 +474,9 @@ def register(subparsers: Any) -> None:
     p.add_argument("--max-minutes", type=float, default=None, help="wall-clock budget per trial")
     p.add_argument("--grace", type=int, default=None,
                    help="kind hp: steps before ASHA may stop a trial (default timesteps / 4)")
-    p.add_argument("--hp", nargs="*", default=[], metavar="KEY=VALUE", help="fixed overrides of every trial")
+    p.add_argument("--hp", nargs="*", default=[], metavar="KEY=VALUE",
+                   help="fixed overrides of every trial (kind baseline: only env_kwargs=..., the evaluation "
+                        "env's settings, e.g. a rig's sensors and valve_dynamics)")
     p.add_argument("--hp-from", default=None, metavar="DIR", help="start from a sweep's best configuration")
     p.add_argument("--space", default=None, help="search space YAML (default train/hyperparams/sweep.yml)")
     p.add_argument("--episodes", type=int, default=8, help="kind baseline: evaluation episodes (default 8)")
