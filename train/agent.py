@@ -261,6 +261,9 @@ class AgentPolicy:
                                                             self.residual.get("nominal")), self.rule)
         self._hold, self._k, self._a = 1, 0, 0.0
         self._step: ResidualStep | None = None
+        from train.smooth import smooth_step
+
+        self._smooth = smooth_step(hp) if not self.residual else None  # as training moved the voltage
         self.recurrent = self.algo in RECURRENT
         self._state, self._start = None, True
 
@@ -273,6 +276,8 @@ class AgentPolicy:
     def reset(self, env: Any = None) -> None:
         self._k, self._a = 0, 0.0
         self._state, self._start = None, True
+        if self._smooth is not None:
+            self._smooth.reset()
         env = getattr(env, "unwrapped", env)
         self.u_max = float(getattr(env, "u_max", 5.0))
         dt = float(getattr(env, "dt", 1e-3))
@@ -295,6 +300,8 @@ class AgentPolicy:
                 action, _ = self.model.predict(x, deterministic=True)
             self._start = False
             self._a = float(np.clip(np.asarray(action).reshape(-1)[0], -1.0, 1.0))
+            if self._smooth is not None:
+                self._a = float(self._smooth.act(np.array([self._a]))[0])
             if self._step is not None:
                 self._step.act(self._a)
         self._k += 1

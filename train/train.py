@@ -222,6 +222,9 @@ def build_envs(algo: str, env_id: str, pipe: dict, algo_kw: dict, n_envs: int, s
     held_out = FixedScenarioSet(eval_scenarios(sampler, int(pipe.get("eval_episodes", 8)),
                                                int(pipe.get("eval_seed", 12345))))
     eval_env = make_vec_env(env_factory(env_id, pipe, held_out), n_envs=1, seed=seed + 10_000)
+    from train.smooth import smooth_envs  # a smooth-voltage action under the stack and statistics
+
+    venv, eval_env = smooth_envs(pipe, venv, eval_env)
     venv, eval_env = stack_and_normalise(algo, pipe, algo_kw, venv, eval_env)
     return venv, eval_env, held_out, vec_class
 
