@@ -141,3 +141,26 @@ def test_saved_agent_replays_its_training_voltages(tmp_path):
     ours = traj.u[:-1][: 10 * len(commands)] / 5.0  # U of every 1 ms step, held over each 10 ms
     assert len(ours) > 10 * (len(commands) - 1)
     np.testing.assert_allclose(ours, np.repeat(commands, 10)[: len(ours)], atol=1e-6)
+
+
+def test_warm_start_takes_the_trained_weights_and_statistics():
+    from pathlib import Path
+
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+
+    from train.agent import AgentPolicy
+    from train.config import build_algo_kwargs
+    from train.smooth import warm_start
+    from train.wrappers import make_env
+
+    folder = Path(__file__).resolve().parent.parent / "results" / "rl-benchmark" / "joint-ppo"
+    trained = AgentPolicy(folder)
+    venv = VecNormalize(DummyVecEnv([lambda: make_env("pma_gym/PMAJoint-v0", "thesis-8")]))
+    kw = build_algo_kwargs({"policy_kwargs": trained.config["hyperparams"]["policy_kwargs"]})
+    model = PPO("MlpPolicy", venv, device="cpu", seed=3, **kw)
+    warm_start(model, venv, str(folder))
+    want = trained.model.policy.state_dict()
+    assert all(torch.equal(v, want[k]) for k, v in model.policy.state_dict().items())
+    np.testing.assert_array_equal(venv.obs_rms.mean, trained.norm.obs_mean)
+    assert venv.obs_rms.count == trained.norm.obs_count

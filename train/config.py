@@ -24,7 +24,7 @@ ENV_IDS = tuple(sorted(plants.ENV_IDS))
 PIPELINE_KEYS = (
     "n_timesteps", "policy", "n_envs", "normalize", "control_period", "env_kwargs", "scenario",
     "residual", "residual_overrides", "eval_episodes", "eval_freq", "eval_seed", "checkpoint_freq",
-    "noise_type", "noise_std", "vec_env", "frame_stack", "smooth",
+    "noise_type", "noise_std", "vec_env", "frame_stack", "smooth", "init_from",
 )
 ACTIVATIONS = ("tanh", "relu", "elu", "leaky_relu")
 
