@@ -74,6 +74,46 @@ def test_bad_settings_name_the_value(cfg, word):
         SmoothRule.from_config(cfg)
 
 
+class _Still(gym.Env):
+    """Reward 0, episodes of three steps; records the actions it is given."""
+
+    observation_space = gym.spaces.Box(-1.0, 1.0, (1,))
+    action_space = gym.spaces.Box(-1.0, 1.0, (1,))
+
+    def __init__(self, got: list) -> None:
+        self.got, self.k = got, 0
+
+    def reset(self, *, seed=None, options=None):
+        self.k = 0
+        return np.zeros(1, dtype=np.float32), {}
+
+    def step(self, action):
+        self.got.append(float(action[0]))
+        self.k += 1
+        return np.zeros(1, dtype=np.float32), 0.0, False, self.k == 3, {}
+
+
+def test_vec_env_charges_the_change_in_rewards_and_episode_returns_and_restarts_at_zero():
+    from stable_baselines3.common.monitor import Monitor
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    from train.smooth import SmoothVecEnv
+
+    got: list = []
+    venv = SmoothVecEnv(DummyVecEnv([lambda: Monitor(_Still(got))]),
+                        {"smooth": {"kind": "rate", "rate": 0.5, "tv_weight": 2.0}, "control_period": 0.01})
+    venv.reset()
+    rewards = []
+    for _ in range(4):
+        _, r, done, info = venv.step(np.ones((1, 1), dtype=np.float32))
+        rewards.append(float(r[0]))
+        if done[0]:
+            episode = info[0]["episode"]["r"]
+    assert got == [0.5, 1.0, 1.0, 0.5]  # clipped at the rail, then 0 V again in the next episode
+    np.testing.assert_allclose(rewards, [-1.0, -1.0, 0.0, -1.0])
+    assert episode == pytest.approx(-2.0)
+
+
 def _training_voltages(out, rule: dict, n: int) -> tuple[np.ndarray, np.ndarray]:
     """The saved model on the training env stack (the smooth action under a frame stack of 2 and
     the saved statistics): the agent's actions and the commands the plant got, U / u_max."""

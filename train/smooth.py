@@ -137,15 +137,17 @@ def smooth_envs(pipe: dict[str, Any], venv: Any, eval_env: Any) -> tuple[Any, An
 
 class SmoothVecEnv(VecEnvWrapper):
     """An SB3 ``VecEnv`` whose actions move the command through ``SmoothStep`` (actions in [-1, 1]
-    in and out); the reward less the rule's charge. Episode statistics (``info["episode"]``, which
-    the evaluation callback ranks models by) stay the inner env's, without the charge."""
+    in and out); the reward less the rule's charge, also in the episode returns (``info["episode"]``)
+    that the evaluation callback ranks models by."""
 
     def __init__(self, venv: Any, pipe: dict[str, Any]) -> None:
         super().__init__(venv)
         self.smooth = smooth_step(pipe, venv.num_envs)
+        self.charged = np.zeros(venv.num_envs)  # the charge of each running episode so far
 
     def reset(self) -> np.ndarray:
         self.smooth.reset()
+        self.charged[:] = 0.0
         return self.venv.reset()
 
     def step_async(self, actions: np.ndarray) -> None:
@@ -155,6 +157,11 @@ class SmoothVecEnv(VecEnvWrapper):
     def step_wait(self) -> tuple:
         obs, reward, dones, infos = self.venv.step_wait()
         reward = (reward - self.smooth.charge).astype(np.float32)
+        self.charged += self.smooth.charge
+        for i in np.flatnonzero(dones):
+            if "episode" in infos[i]:
+                infos[i]["episode"] = {**infos[i]["episode"], "r": infos[i]["episode"]["r"] - self.charged[i]}
+        self.charged[dones] = 0.0
         self.smooth.reset(dones)  # autoreset: the next episode starts at 0 V
         return obs, reward, dones, infos
 

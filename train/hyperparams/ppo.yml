@@ -29,6 +29,9 @@ pma_gym/PMAJoint-v0: &joint
   # batched residual env, 64 plants, 10 epochs per rollout
   residual: {scale: 1.0, basis: -35.0, change_weight: 0.2, tv_weight: 0.2, nominal: {ms: 0.75}}
   residual_overrides: {n_envs: 64, n_steps: 64, batch_size: 256, n_epochs: 10}
+  # smooth voltages of a plain agent (train/smooth.py; off unless set, e.g. with --hp):
+  #   smooth: {kind: rate | slew | lowpass, rate: 0.1, dead_band: 0.0, cutoff: 2.0, tv_weight: 0.0}
+  # and init_from: DIR to fine-tune a trained agent folder under it (docs/benchmark/smooth.md)
 
 pma_gym/PMALength-v0:
   <<: *joint
