@@ -18,8 +18,9 @@ moves the command ``v = U / u_max`` instead, one control period at a time:
   step response of a low pass of ``cutoff`` Hz.
 
 ``tv_weight`` charges ``tv_weight * |v_k - v_{k-1}|`` (the voltage's total variation per u_max) in
-the training reward. The command starts at 0 V, as the envs' own last action does at a reset, so
-the observation's ``last_action`` entry is ``v_{k-1}`` and the policy sees the state it moves.
+the training reward and the episode returns. The command starts at 0 V, as the envs' own last
+action does at a reset, so the observation's ``last_action`` entry is the command the next action
+moves: the policy sees the state of the rule.
 
 ``SmoothStep`` holds that state for N envs; training wraps its vector envs in ``SmoothVecEnv`` and
 ``train.agent.AgentPolicy`` replays the same ``SmoothStep`` from the agent's ``config.yml``.
@@ -180,6 +181,9 @@ def warm_start(model: Any, vnorm: Any, folder: str | None) -> None:
     cfg = load_config(folder)
     path, stats = agent_files(folder)
     trained = load_model(path, cfg["algo"], cfg)
+    if type(trained) is not type(model):
+        raise ValueError(f"init_from = {folder!r} holds a {cfg['algo']} agent; this training is "
+                         f"{type(model).__name__}")
     if trained.observation_space.shape != model.observation_space.shape:
         raise ValueError(f"init_from = {folder!r}: its agent takes observations of shape "
                          f"{trained.observation_space.shape}, this one {model.observation_space.shape}")
