@@ -150,6 +150,8 @@ def _training_voltages(out, rule: dict, n: int) -> tuple[np.ndarray, np.ndarray]
 
 
 def test_saved_agent_replays_its_training_voltages(tmp_path):
+    from stable_baselines3 import PPO
+
     from pma_gym.rollout import rollout
     from train.agent import AgentPolicy
     from train.train import run_training
@@ -161,8 +163,6 @@ def test_saved_agent_replays_its_training_voltages(tmp_path):
             "smooth": rule}
     out = run_training("ppo", "pma_gym/PMAJoint-v0", tmp_path / "a", timesteps=256, seed=1, overrides=over,
                        progress_bar=False)
-    from stable_baselines3 import PPO
-
     model = PPO.load(str(out / "best_model.zip"), device="cpu")
     with torch.no_grad():  # an untrained policy's output is near 0: make it move with the observation
         model.policy.action_net.weight *= 20.0
