@@ -92,3 +92,13 @@ def test_a_one_muscle_parameter_file_is_refused_on_the_pair(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "'antagonist' is not supported by --params" in err and "'length', 'joint'" in err
     assert not out.exists()
+
+
+def test_a_smooth_voltage_rule_is_refused_on_the_two_valves(tmp_path, capsys):
+    from pma_gym.apps.cli import main
+
+    out = tmp_path / "agent"
+    args = ["train", "--algo", "ppo", "--env", ID, "--out", str(out), "--timesteps", "256",
+            "--hp", "smooth={kind: slew, rate: 0.2}", "n_envs=2", "--no-progress"]
+    assert main(args) == 2
+    assert "smooth is for one valve" in capsys.readouterr().err and not out.exists()

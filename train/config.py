@@ -26,7 +26,7 @@ RESIDUAL_ENV_IDS = tuple(sorted(plants.PLANTS[name].env_id for name in plants.su
 PIPELINE_KEYS = (
     "n_timesteps", "policy", "n_envs", "normalize", "control_period", "env_kwargs", "scenario",
     "residual", "residual_overrides", "eval_episodes", "eval_freq", "eval_seed", "checkpoint_freq",
-    "noise_type", "noise_std", "vec_env", "frame_stack",
+    "noise_type", "noise_std", "vec_env", "frame_stack", "smooth", "init_from",
 )
 ACTIVATIONS = ("tanh", "relu", "elu", "leaky_relu")
 

@@ -170,6 +170,9 @@ def train_into(
     model = algo_class(algo)(pipe.get("policy", "MlpPolicy"), venv, seed=seed, verbose=verbose, device="cpu",
                              tensorboard_log=str(out / "tb") if tensorboard else None, **kwargs)
     vnorm = normalisation_of(venv)
+    from train.smooth import warm_start
+
+    warm_start(model, vnorm, pipe.get("init_from"))  # fine-tuning a trained agent
     eval_cb = eval_callback(eval_env, held_out, pipe, n_envs, vnorm, out, after_eval)
     config = {
         "algo": algo, "env_id": env_id, "seed": int(seed), "residual": bool(residual),
@@ -224,6 +227,9 @@ def build_envs(algo: str, env_id: str, pipe: dict, algo_kw: dict, n_envs: int, s
     held_out = kind.evaluation_set(sampler, int(pipe.get("eval_episodes", 8)),
                                    int(pipe.get("eval_seed", 12345)))
     eval_env = make_vec_env(env_factory(env_id, pipe, held_out), n_envs=1, seed=seed + 10_000)
+    from train.smooth import smooth_envs  # a smooth-voltage action under the stack and statistics
+
+    venv, eval_env = smooth_envs(pipe, venv, eval_env)
     venv, eval_env = stack_and_normalise(algo, pipe, algo_kw, venv, eval_env)
     return venv, eval_env, held_out, vec_class
 
