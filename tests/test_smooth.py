@@ -191,7 +191,7 @@ def test_warm_start_takes_the_trained_weights_and_statistics():
 
     from train.agent import AgentPolicy
     from train.config import build_algo_kwargs
-    from train.smooth import warm_start
+    from train.warm_start import warm_start
     from train.wrappers import make_env
 
     folder = Path(__file__).resolve().parent.parent / "results" / "rl-benchmark" / "joint-ppo"

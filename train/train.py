@@ -170,7 +170,7 @@ def train_into(
     model = algo_class(algo)(pipe.get("policy", "MlpPolicy"), venv, seed=seed, verbose=verbose, device="cpu",
                              tensorboard_log=str(out / "tb") if tensorboard else None, **kwargs)
     vnorm = normalisation_of(venv)
-    from train.smooth import warm_start
+    from train.warm_start import warm_start
 
     warm_start(model, vnorm, pipe.get("init_from"))  # fine-tuning a trained agent
     eval_cb = eval_callback(eval_env, held_out, pipe, n_envs, vnorm, out, after_eval)
