@@ -27,7 +27,8 @@ ROW = re.compile(r"^\| (?P<name>[^|]+?) \| (?P<ours>[\d,.]+) \|")
 
 def revision(tree: Path) -> str:
     """The short git revision of the checkout ``tree``, or "another revision" outside git."""
-    out = subprocess.run(["git", "-C", str(tree), "rev-parse", "--short", "HEAD"], capture_output=True, text=True)
+    git = ["git", "-C", str(tree), "rev-parse", "--short", "HEAD"]
+    out = subprocess.run(git, capture_output=True, text=True)
     return out.stdout.strip() if out.returncode == 0 else "another revision"
 
 
@@ -65,8 +66,8 @@ def main(argv: list[str] | None = None) -> int:
             runs[side].append(run_tree(tree, bench))
     rows = [name for name in runs["this"][0] if all(name in r for r in runs["other"])]
     # the other tree by its revision, not by where it sits on this machine
-    print(f"# python benchmarks/compare_revisions.py <checkout of {revision(args.other)}> --rounds {args.rounds} "
-          f"--plant {args.plant} --sizes {args.sizes} --seconds {args.seconds}")
+    print(f"# python benchmarks/compare_revisions.py <checkout of {revision(args.other)}> "
+          f"--rounds {args.rounds} --plant {args.plant} --sizes {args.sizes} --seconds {args.seconds}")
     print(f"# load average at the end {os.getloadavg()[0]:.2f}, {os.cpu_count()} CPUs\n")
     print("| measurement | other (median) | this (median) | this/other median | this/other best |")
     print("|---|---|---|---|---|")
