@@ -21,7 +21,7 @@ import itertools
 import numpy as np
 
 from baselines.pid import NOMINAL, PID
-from pma_gym.envs import PMAJointEnv, PMALengthEnv
+from pma_gym.plants import plant_kind
 from pma_gym.references import Constant
 from pma_gym.rollout import rollout
 from pma_gym.scenarios import Scenario
@@ -32,6 +32,7 @@ KD_RATIO = (0.02, 0.05)  # s
 KI_RATIO = (0.0, 5.0, 20.0)  # 1/s
 #: the nominal mass and the other thesis mass of each plant (length 1.0 / 1.5 kg, joint 0.75 / 0.5 kg)
 MASS_FACTORS = {"length": (1.0, 1.5), "joint": (1.0, 2.0 / 3.0)}
+SET_POINT = {"length": 0.060, "joint": 0.9}  # m, rad: the held reference
 
 
 def score(plant: str, gains: tuple[float, float, float, float]) -> float:
@@ -39,10 +40,10 @@ def score(plant: str, gains: tuple[float, float, float, float]) -> float:
 
 
 def run(plant: str, gains: tuple[float, float, float, float], mass_factor: float) -> float:
-    ref = Constant(0.060) if plant == "length" else Constant(0.9)
+    ref = Constant(SET_POINT[plant])
     ms = float(NOMINAL[plant].ms) * mass_factor
     scen = Scenario("tune", plant, ref, 3.0, {"ms": ms}, (), 0.065, "karnopp")
-    env = (PMALengthEnv if plant == "length" else PMAJointEnv)(scenario=scen)
+    env = plant_kind(plant).env_class()(scenario=scen)
     tr = rollout(env, PID(plant, gains=gains))
     if tr.terminated:
         return 1.0

@@ -27,7 +27,6 @@ from baselines import PID, FlatnessController
 from baselines.rig import RigFlatnessController
 from pma_gym import metrics
 from pma_gym.apps.tables import write_csv
-from pma_gym.envs import PMAJointEnv, PMALengthEnv
 from pma_gym.model.sensors import quantize
 from pma_gym.plants import plant_kind
 from pma_gym.rollout import rollout
@@ -75,11 +74,13 @@ def run(names: list[str], agents: list[str], only: list[str] | None = None) -> l
     rows = []
     tasks = [(name, SCENARIOS[name]) for name in names]
     for name, scenario in tqdm(tasks, desc="scenarios", file=sys.stderr):
-        cls = PMALengthEnv if scenario.plant == "length" else PMAJointEnv
+        kind = plant_kind(scenario.plant)
+        cls = kind.env_class()
         pols = policies(scenario.plant, scenario)
         pols = {k: v for k, v in pols.items() if only is None or k in only}
-        if scenario.plant == "joint" and scenario.force_law == "thesis":
-            pols.update({f"agent {label}": (agent, dict(RIG)) for label, agent in loaded})
+        if scenario.force_law == "thesis":  # the agents run on the plant and law they were trained on
+            pols.update({f"agent {label}": (agent, dict(RIG)) for label, agent in loaded
+                         if agent.env_id == kind.env_id})
         for policy, (ctrl, kw) in pols.items():
             env = cls(scenario=scenario, **kw)
             t0 = time.perf_counter()
