@@ -16,7 +16,7 @@ The cascade's voltage takes the flatness law's place in that controller (``_law`
 rule is the one of ``baselines.rig``. The integrator steps once per control step, on the error
 of the predicted state, with the PID's conditional anti-windup. With the ideal rig the
 estimate is the exact state, the inversions are identities and the hold is off: the voltage is
-``PID``'s, bit for bit (``tests/test_rig_pid.py``).
+``PID``'s, bit for bit (``tests/test_rig_robustness.py``).
 
 Gains: ``RIG_GAINS``, tuned with ``pma-gym sweep --kind baseline --baseline rig-pid`` on the
 realistic rig (``results/README.md`` names the sweep's folder).
